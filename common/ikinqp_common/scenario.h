@@ -1,0 +1,143 @@
+// A scenario file: arms (description, collision model, base pose), environment, controller
+// weights and limits, rate, LCM URL and channels, sim and waypoint settings. Read by the daemon,
+// the sim and the tools alike: one source of truth.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "ikinqp/shape.h"
+
+namespace ikinqp::config {
+
+// Refused configuration: the message names the file, the key path and what was expected.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LinkShape {
+  std::string link;  // URDF link that carries the shape
+  Shape shape;       // in the link frame
+};
+
+// Per-robot collision file (next to the URDF): shapes per link and never-colliding link pairs.
+struct RobotCollision {
+  std::string path;
+  std::string robot;
+  std::vector<LinkShape> shapes;
+  std::vector<std::pair<std::string, std::string>> excluded;  // besides parent-child pairs
+};
+
+struct ArmConfig {
+  std::string name;
+  std::string description_path;  // URDF, absolute
+  std::string urdf_xml;          // its content
+  std::string root_link = "base_link";
+  std::string tip_link = "EndEffector_Link";
+  RobotCollision collision;
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();  // root link in the world frame
+  std::vector<double> q_init;     // initial reference when no STATE has arrived [rad]
+  std::vector<double> q_posture;  // posture target in the redundancy [rad]; empty = q_init
+};
+
+struct EnvironmentShape {
+  std::string name;
+  Shape shape;  // in the world frame
+};
+
+enum class GradientMode : std::uint8_t { kAnalytic, kFiniteDifference };
+enum class Profile : std::uint8_t { kVersine, kQuintic };
+
+struct ControllerConfig {
+  double d_buff = 0.02;                      // kept clearance between any pair [m]
+  double d_infl = 0.15;                      // pairs farther than this are not rows [m]
+  double xi = 20.0;                          // velocity-damper gain [1/s], < rate
+  double twist_weight_position = 1.0;        // weight of |J_p v - pd_dot|^2 [1/(m/s)^2]
+  double twist_weight_orientation = 0.3;     // weight of |J_w v - w_d|^2 [1/(rad/s)^2]
+  double pose_gain_position = 10.0;          // K = gamma dt: position error feedback [1/s]
+  double pose_gain_orientation = 10.0;       // orientation error feedback [1/s]
+  double damping = 1e-3;                     // lambda: weight of |v|^2 [1/(rad/s)^2]
+  double smoothing = 1e-2;                   // mu: weight of |v - v_prev|^2
+  double posture = 1e-4;                     // nu: weight of the posture term
+  double posture_gain = 1.0;                 // k_post [1/s]
+  double acceleration_limit = 0.0;           // [rad/s^2]; 0 = no acceleration bounds
+  double slack_weight = 1e6;                 // penalty on collision-row slack (fallback)
+  double finite_difference_step = 1e-6;      // delta_q of the paper's gradient [rad]
+  GradientMode gradient = GradientMode::kAnalytic;
+  bool broad_phase = true;
+  bool warm_start = true;
+  Profile profile = Profile::kQuintic;
+  int qp_max_iterations = 500;               // working-set changes per solve
+  double qp_max_time = 5e-4;                 // per solve [s]
+  int obstacle_capacity = 16;                // runtime obstacle slots
+  std::string dump_qp;                       // file to append every QP to; empty = off
+};
+
+struct LcmConfig {
+  std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string state_channel = "IKINQP_STATE";
+  std::string command_channel = "IKINQP_COMMAND";
+  std::string waypoint_channel = "IKINQP_WAYPOINT";
+  std::string obstacle_channel = "IKINQP_OBSTACLE";
+  std::string status_channel = "IKINQP_STATUS";
+};
+
+struct DaemonConfig {
+  double state_timeout = 0.05;  // STATE older than this: hold the reference [s]
+  bool lockstep = false;        // one cycle per STATE instead of the clock
+  int sched_priority = 0;       // SCHED_FIFO priority; 0 = normal scheduling
+  int cpu = -1;                 // pin to this CPU; -1 = no pinning
+  bool lock_memory = false;     // mlockall
+};
+
+struct SimConfig {
+  double physics_rate = 1000.0;     // [Hz]
+  double bandwidth = 30.0;          // computed-torque error dynamics: natural frequency [rad/s]
+  double damping_ratio = 1.0;       // and damping ratio
+  double command_timeout = 0.1;     // no COMMAND for this long: hold position [s]
+  double mass_scale = 1.0;          // model mismatch: sim masses and inertias times this
+  double joint_friction = 0.0;      // model mismatch: dry friction per joint [N m]
+  double joint_damping = 0.0;       // model mismatch: viscous damping per joint [N m s/rad]
+};
+
+struct WaypointConfig {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // sphere centre, world frame [m]
+  double radius = 0.9;                               // [m]
+  double min_height = -1e9;  // waypoints below this world z are not drawn [m]
+  double duration = 15.0;    // segment duration [s]
+  std::uint64_t seed = 1;
+};
+
+struct Scenario {
+  std::string path;  // the file it was read from
+  std::string name;
+  std::string description;
+  double rate = 1000.0;  // control rate [Hz]
+  std::vector<ArmConfig> arms;
+  std::vector<EnvironmentShape> environment;
+  ControllerConfig controller;
+  LcmConfig lcm;
+  DaemonConfig daemon;
+  SimConfig sim;
+  WaypointConfig waypoints;
+
+  int arm_index(const std::string& name) const noexcept;  // -1 when unknown
+};
+
+// Reads and validates a scenario; relative paths inside are relative to the file. Throws
+// ConfigError on unknown keys, missing files, wrong types, non-finite numbers, negative sizes,
+// duplicate arm names and unknown links.
+Scenario load_scenario(const std::string& path);
+
+// Reads a robot collision file; `links` are the URDF's link names (for validation).
+RobotCollision load_collision(const std::string& path, const std::vector<std::string>& links);
+
+// Link names of a URDF document (throws ConfigError naming `path` when it does not parse).
+std::vector<std::string> urdf_link_names(const std::string& urdf_xml, const std::string& path);
+
+}  // namespace ikinqp::config

@@ -1,0 +1,36 @@
+# Paper scenario 1: one Gen3 on the ground, the floor as the environment.
+name: scenario1_floor
+description: One Kinova Gen3 on the floor; random waypoints on a 0.9 m sphere about the shoulder.
+rate: 1000                      # control rate [Hz]
+arms:
+  - name: arm
+    description: gen3/gen3.urdf
+    collision: gen3/gen3_collision.yaml
+    base: {position: [0, 0, 0], rpy: [0, 0, 0]}
+    # Kinova's "home": 0, 15, 180, -130, 0, 55, 90 deg
+    q_init: [0.0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599, 1.5708]
+environment:
+  - {name: floor, type: halfspace, normal: [0, 0, 1], offset: 0}
+controller:
+  d_buff: 0.02                  # [m]
+  d_infl: 0.15                  # [m]
+  xi: 20                        # velocity damper [1/s]
+  pose_gain_position: 10        # [1/s]
+  pose_gain_orientation: 10     # [1/s]
+  damping: 1.0e-3
+  smoothing: 1.0e-2
+  posture: 1.0e-4
+  profile: quintic
+lcm:
+  url: "udpm://239.255.76.67:7667?ttl=0"
+sim:
+  physics_rate: 1000            # [Hz]
+  mass_scale: 1.05              # model mismatch: 5 % heavier than the controller's model
+  joint_friction: 0.05          # [N m]
+  joint_damping: 0.05           # [N m s/rad]
+waypoints:
+  centre: [0, 0, 0.28481]       # the shoulder: 0.15643 + 0.12838 m above the base
+  radius: 0.9
+  min_height: 0.05              # not under the floor
+  duration: 15
+  seed: 1

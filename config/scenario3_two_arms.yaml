@@ -1,0 +1,41 @@
+# Paper scenario 3: two Gen3 arms on a common beam, 0.4 m apart; waypoints on a 0.9 m sphere
+# centred between them. The arms must avoid each other.
+name: scenario3_two_arms
+description: Two Kinova Gen3 arms on a beam 0.4 m apart, avoiding each other.
+rate: 1000
+arms:
+  - name: left
+    description: gen3/gen3.urdf
+    collision: gen3/gen3_collision.yaml
+    base: {position: [0, 0.2, 0], rpy: [0, 0, 0]}
+    q_init: [0.0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599, 1.5708]
+  - name: right
+    description: gen3/gen3.urdf
+    collision: gen3/gen3_collision.yaml
+    base: {position: [0, -0.2, 0], rpy: [0, 0, 0]}
+    q_init: [0.0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599, 1.5708]
+environment:
+  # The beam the two bases stand on: 1.0 m along y, 0.1 m wide, 0.05 m deep, top face at z = 0.
+  - {name: beam, type: box, pose: {position: [0, 0, -0.025]}, half_extents: [0.05, 0.5, 0.025]}
+controller:
+  d_buff: 0.02
+  d_infl: 0.15
+  xi: 20
+  pose_gain_position: 10
+  pose_gain_orientation: 10
+  damping: 1.0e-3
+  smoothing: 1.0e-2
+  posture: 1.0e-4
+  profile: quintic
+lcm:
+  url: "udpm://239.255.76.67:7667?ttl=0"
+sim:
+  physics_rate: 1000
+  mass_scale: 1.05
+  joint_friction: 0.05
+  joint_damping: 0.05
+waypoints:
+  centre: [0, 0, 0.28481]       # between the two shoulders
+  radius: 0.9
+  duration: 15
+  seed: 1
