@@ -1,0 +1,156 @@
+// Dense dual active-set QP solver (Goldfarb-Idnani) with warm start, for one small QP per cycle.
+#pragma once
+
+#include <Eigen/Core>
+#include <chrono>
+#include <cstdint>
+
+#include "ikinqp/qp_problem.h"
+
+namespace ikinqp {
+
+enum class QpStatus : std::uint8_t {
+  kOptimal,           // KKT point found (primal within feasibility_tolerance)
+  kInfeasible,        // the constraints contradict each other (proved by a dual ray)
+  kIterationLimit,    // max_iterations working-set changes done; x is the last dual iterate
+  kTimeLimit,         // max_time exceeded; x is the last dual iterate
+  kNumericalFailure,  // H not positive definite, or the factors broke down
+  kInvalidInput,      // NaN/inf in H, g or A, NaN bound, lb > ub, lbA > ubA, or bad sizes
+};
+
+const char* to_string(QpStatus status) noexcept;
+
+struct QpSettings {
+  int max_iterations = 1000;  // cap on working-set changes (nWSR) per solve
+  double max_time = 1e-3;     // [s] cap on solve time (steady_clock), checked every iteration
+  // A constraint counts as violated when its scaled violation exceeds this; the scaling is
+  // max(1, |bound|) for bounds and ||a_i|| * max(1, |bound| / ||a_i||) for rows.
+  double feasibility_tolerance = 1e-10;
+  // A new constraint normal counts as linearly dependent on the working set when the part of it
+  // outside the span of the working set is below this fraction (in the H^-1 metric).
+  double dependency_tolerance = 1e-10;
+  // Rows with ||a_i||_inf below this are treated as 0 <= row <= 0 checks on their bounds only.
+  double zero_row_tolerance = 1e-14;
+  bool warm_start = true;  // start from the previous solve's working set when sizes match
+};
+
+// Scaled KKT residuals of the returned point (all infinity norms):
+//   stationarity = ||Hx + g - y_b - A'y_A|| / max(1, ||Hx||, ||g||, ||A'y_A||)
+//   primal_feasibility = largest violation, divided by max(1, |bound|) for bounds and by
+//                        max(1, ||a_i||_2, |bound|) for rows
+//   complementarity = max |y_i| * |slack_i| with the same scaling, on the side the sign of y_i
+//                     selects
+struct QpKktResiduals {
+  double stationarity = 0.0;
+  double primal_feasibility = 0.0;
+  double complementarity = 0.0;
+};
+
+// Multiplier convention: Hx + g = y_b + A'y_A; y_b[i] > 0 when lb[i] is active, < 0 when ub[i]
+// is active, 0 when inactive (rows likewise with lbA/ubA). Equalities may have either sign.
+class QpResult {
+ public:
+  using ConstVectorView = Eigen::VectorBlock<const Eigen::VectorXd>;
+
+  QpResult(int max_n, int max_m);
+
+  ConstVectorView x() const noexcept { return x_.head(n_); }
+  ConstVectorView bound_multipliers() const noexcept { return bound_multipliers_.head(n_); }
+  ConstVectorView row_multipliers() const noexcept { return row_multipliers_.head(m_); }
+  int n() const noexcept { return n_; }
+  int m() const noexcept { return m_; }
+
+  QpStatus status = QpStatus::kInvalidInput;
+  double objective = 0.0;   // 1/2 x'Hx + g'x
+  int nwsr = 0;             // working-set changes (additions + removals), the paper's nWSR
+  int nac = 0;              // active bounds + rows in the final working set
+  int iterations = 0;       // outer iterations (violated constraints chosen)
+  double solve_time = 0.0;  // [s] wall time of solve()
+  bool iteration_limit_hit = false;
+  bool time_limit_hit = false;
+  bool warm_started = false;  // a previous working set was tried first
+  QpKktResiduals kkt;
+
+ private:
+  friend class QpSolver;
+  int n_ = 0;
+  int m_ = 0;
+  Eigen::VectorXd x_;
+  Eigen::VectorXd bound_multipliers_;
+  Eigen::VectorXd row_multipliers_;
+};
+
+// Allocates everything at construction; solve() neither allocates nor throws.
+class QpSolver {
+ public:
+  QpSolver(int max_n, int max_m, const QpSettings& settings = QpSettings());
+
+  QpStatus solve(const QpProblem& problem) noexcept;
+  const QpResult& result() const noexcept { return result_; }
+
+  // The next solve starts cold (the working set of the last solve is forgotten).
+  void reset_warm_start() noexcept;
+
+  const QpSettings& settings() const noexcept { return settings_; }
+  void set_settings(const QpSettings& settings) noexcept { settings_ = settings; }
+  int max_n() const noexcept { return max_n_; }
+  int max_m() const noexcept { return max_m_; }
+
+ private:
+  // Constraint ids: 0..n-1 are bounds, n..n+m-1 rows. Sides: +1 lower (a'x >= lb), -1 upper.
+  bool validate(const QpProblem& problem) const noexcept;
+  bool factorize(const QpProblem& problem) noexcept;
+  bool prepare_rows(const QpProblem& problem) noexcept;  // false: a zero row is infeasible
+  void compute_d(int id, int side) noexcept;             // d = J' n_p
+  double constraint_value(int id) const noexcept;        // x_i or a_i'x at the current x
+  double constraint_bound(const QpProblem& problem, int id, int side) const noexcept;
+  bool is_equality(const QpProblem& problem, int id) const noexcept;
+  bool add_to_working_set(int id, int side, double multiplier) noexcept;
+  void drop_from_working_set(int k) noexcept;
+  void equality_point_from_working_set(const QpProblem& problem) noexcept;
+  void try_previous_working_set(const QpProblem& problem) noexcept;
+  bool most_violated(const QpProblem& problem, int& id, int& side) noexcept;
+  QpStatus finish(const QpProblem& problem, QpStatus status) noexcept;
+
+  int max_n_;
+  int max_m_;
+  QpSettings settings_;
+  QpResult result_;
+
+  int n_ = 0;
+  int m_ = 0;
+  int q_ = 0;                  // working-set size
+  Eigen::MatrixXd L_;          // Cholesky factor H = LL'
+  Eigen::MatrixXd J_;          // L^-T Q: first q columns span the working-set normals
+  Eigen::MatrixXd R_;          // q x q upper triangular, J1'N = R
+  Eigen::MatrixXd AT_;         // finite rows, transposed (n x m_finite), contiguous normals
+  Eigen::VectorXd row_norm_;   // ||a_i|| of the finite rows
+  Eigen::VectorXd row_value_;  // A x of the finite rows
+  Eigen::VectorXd row_lower_;  // lbA, ubA of the finite rows
+  Eigen::VectorXd row_upper_;
+  Eigen::VectorXd row_lower_scale_;  // 1 / max(||a_i||, |lbA_i|), 0 when infinite
+  Eigen::VectorXd row_upper_scale_;
+  Eigen::VectorXi row_index_;  // finite row -> problem row
+  Eigen::VectorXi row_slot_;   // problem row -> finite row, -1 if skipped
+  int m_finite_ = 0;
+  std::chrono::steady_clock::time_point start_;
+  Eigen::VectorXd x_;
+  Eigen::VectorXd u_;            // multipliers of the working set (>= 0 for the side used)
+  Eigen::VectorXd d_;            // J' n_p
+  Eigen::VectorXd z_;            // primal step direction
+  Eigen::VectorXd r_;            // dual step direction
+  Eigen::VectorXd work_;         // scratch of size max_n
+  Eigen::VectorXd work2_;        // scratch of size max(max_n, max_m)
+  Eigen::VectorXi active_id_;    // working set: constraint id per position
+  Eigen::VectorXi active_side_;  // +1 lower, -1 upper
+  Eigen::VectorXi state_;        // per constraint id: 0 inactive, +1 lower active, -1 upper active
+
+  // Working set of the last solve, for warm start.
+  int previous_n_ = -1;
+  int previous_m_ = -1;
+  int previous_q_ = 0;
+  Eigen::VectorXi previous_id_;
+  Eigen::VectorXi previous_side_;
+};
+
+}  // namespace ikinqp

@@ -1,0 +1,572 @@
+// Goldfarb-Idnani dual active-set method (Math. Programming 27, 1983), written for this project.
+//
+// With H = LL' and J = L^-T Q, the working-set normals N satisfy J'N = [R; 0] (R upper
+// triangular), so J1 spans the normals and J2 their H-orthogonal complement. A violated
+// constraint p with normal n_p enters along the primal step z = J2 J2'n_p and the dual step
+// r = R^-1 J1'n_p; a working-set constraint whose multiplier would turn negative first leaves
+// (partial step). Every step keeps the iterate optimal for the working set with multipliers >= 0,
+// so the dual objective never decreases and the method cannot cycle on degenerate data.
+// Bounds are constraints with normal +-e_i, so J'n_p is a row of J (O(n) instead of O(n^2)).
+#include "ikinqp/qp_solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace ikinqp {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double seconds_since(std::chrono::steady_clock::time_point start) noexcept {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Plane rotation [c s; -s c] that maps (a, b) to (h, 0); returns false when b is already 0.
+bool givens(double a, double b, double& c, double& s, double& h) noexcept {
+  if (b == 0.0) return false;
+  h = std::hypot(a, b);
+  c = a / h;
+  s = b / h;
+  return true;
+}
+
+}  // namespace
+
+const char* to_string(QpStatus status) noexcept {
+  switch (status) {
+    case QpStatus::kOptimal:
+      return "optimal";
+    case QpStatus::kInfeasible:
+      return "infeasible";
+    case QpStatus::kIterationLimit:
+      return "iteration limit";
+    case QpStatus::kTimeLimit:
+      return "time limit";
+    case QpStatus::kNumericalFailure:
+      return "numerical failure";
+    case QpStatus::kInvalidInput:
+      return "invalid input";
+  }
+  return "unknown";
+}
+
+QpResult::QpResult(int max_n, int max_m)
+    : x_(Eigen::VectorXd::Zero(std::max(max_n, 0))),
+      bound_multipliers_(Eigen::VectorXd::Zero(std::max(max_n, 0))),
+      row_multipliers_(Eigen::VectorXd::Zero(std::max(max_m, 0))) {}
+
+QpSolver::QpSolver(int max_n, int max_m, const QpSettings& settings)
+    : max_n_(std::max(max_n, 0)),
+      max_m_(std::max(max_m, 0)),
+      settings_(settings),
+      result_(max_n_, max_m_),
+      L_(Eigen::MatrixXd::Zero(max_n_, max_n_)),
+      J_(Eigen::MatrixXd::Zero(max_n_, max_n_)),
+      R_(Eigen::MatrixXd::Zero(max_n_, max_n_)),
+      AT_(Eigen::MatrixXd::Zero(max_n_, max_m_)),
+      row_norm_(Eigen::VectorXd::Zero(max_m_)),
+      row_value_(Eigen::VectorXd::Zero(max_m_)),
+      row_lower_(Eigen::VectorXd::Zero(max_m_)),
+      row_upper_(Eigen::VectorXd::Zero(max_m_)),
+      row_lower_scale_(Eigen::VectorXd::Zero(max_m_)),
+      row_upper_scale_(Eigen::VectorXd::Zero(max_m_)),
+      row_index_(Eigen::VectorXi::Zero(max_m_)),
+      row_slot_(Eigen::VectorXi::Constant(max_m_, -1)),
+      x_(Eigen::VectorXd::Zero(max_n_)),
+      u_(Eigen::VectorXd::Zero(max_n_)),
+      d_(Eigen::VectorXd::Zero(max_n_)),
+      z_(Eigen::VectorXd::Zero(max_n_)),
+      r_(Eigen::VectorXd::Zero(max_n_)),
+      work_(Eigen::VectorXd::Zero(max_n_)),
+      work2_(Eigen::VectorXd::Zero(std::max(max_n_, max_m_))),
+      active_id_(Eigen::VectorXi::Zero(max_n_)),
+      active_side_(Eigen::VectorXi::Zero(max_n_)),
+      state_(Eigen::VectorXi::Zero(max_n_ + max_m_)),
+      previous_id_(Eigen::VectorXi::Zero(max_n_)),
+      previous_side_(Eigen::VectorXi::Zero(max_n_)) {}
+
+void QpSolver::reset_warm_start() noexcept {
+  previous_n_ = -1;
+  previous_m_ = -1;
+  previous_q_ = 0;
+}
+
+bool QpSolver::validate(const QpProblem& problem) const noexcept {
+  if (n_ > max_n_ || m_ > max_m_) return false;
+  if (!problem.H().allFinite() || !problem.g().allFinite() || !problem.A().allFinite()) {
+    return false;
+  }
+  for (int i = 0; i < n_; ++i) {
+    const double lo = problem.lb()[i];
+    const double hi = problem.ub()[i];
+    // !(lo <= hi) also catches NaN.
+    if (!(lo <= hi) || lo == kInf || hi == -kInf) return false;
+  }
+  for (int i = 0; i < m_; ++i) {
+    const double lo = problem.lbA()[i];
+    const double hi = problem.ubA()[i];
+    if (!(lo <= hi) || lo == kInf || hi == -kInf) return false;
+  }
+  return true;
+}
+
+bool QpSolver::factorize(const QpProblem& problem) noexcept {
+  const int n = n_;
+  // Right-looking Cholesky on the lower triangle, column by column (contiguous in memory).
+  for (int j = 0; j < n; ++j) {
+    L_.col(j).segment(j, n - j) = problem.H().col(j).segment(j, n - j);
+  }
+  for (int j = 0; j < n; ++j) {
+    const double pivot = L_(j, j);
+    if (!(pivot > 0.0) || !std::isfinite(pivot)) return false;
+    const double root = std::sqrt(pivot);
+    L_(j, j) = root;
+    L_.col(j).segment(j + 1, n - j - 1) /= root;
+    for (int k = j + 1; k < n; ++k) {
+      L_.col(k).segment(k, n - k) -= L_(k, j) * L_.col(j).segment(k, n - k);
+    }
+  }
+  // J = L^-T (upper triangular): column j solves L'y = e_j by back substitution.
+  for (int j = 0; j < n; ++j) {
+    auto column = J_.col(j);
+    column.segment(j + 1, n - j - 1).setZero();
+    column[j] = 1.0 / L_(j, j);
+    for (int k = j - 1; k >= 0; --k) {
+      const double dot = L_.col(k).segment(k + 1, j - k).dot(column.segment(k + 1, j - k));
+      column[k] = -dot / L_(k, k);
+    }
+  }
+  return true;
+}
+
+bool QpSolver::prepare_rows(const QpProblem& problem) noexcept {
+  m_finite_ = 0;
+  const auto A = problem.A();
+  for (int i = 0; i < m_; ++i) {
+    row_slot_[i] = -1;
+    const double lo = problem.lbA()[i];
+    const double hi = problem.ubA()[i];
+    if (lo == -kInf && hi == kInf) continue;  // far collision pairs: free rows cost this check only
+    const double norm_inf = A.row(i).cwiseAbs().maxCoeff();
+    if (!(norm_inf > settings_.zero_row_tolerance)) {
+      // 0 = a'x must lie within the bounds; otherwise no x is feasible.
+      if (lo > settings_.feasibility_tolerance * std::max(1.0, std::abs(lo)) ||
+          hi < -settings_.feasibility_tolerance * std::max(1.0, std::abs(hi))) {
+        return false;
+      }
+      continue;
+    }
+    const int slot = m_finite_++;
+    row_slot_[i] = slot;
+    row_index_[slot] = i;
+    auto column = AT_.col(slot).head(n_);
+    column = A.row(i).transpose();
+    const double norm = column.norm();
+    row_norm_[slot] = norm;
+    row_lower_[slot] = lo;
+    row_upper_[slot] = hi;
+    row_lower_scale_[slot] = lo == -kInf ? 0.0 : 1.0 / std::max(norm, std::abs(lo));
+    row_upper_scale_[slot] = hi == kInf ? 0.0 : 1.0 / std::max(norm, std::abs(hi));
+  }
+  return true;
+}
+
+double QpSolver::constraint_value(int id) const noexcept {
+  if (id < n_) return x_[id];
+  const int slot = row_slot_[id - n_];
+  return AT_.col(slot).head(n_).dot(x_.head(n_));
+}
+
+double QpSolver::constraint_bound(const QpProblem& problem, int id, int side) const noexcept {
+  if (id < n_) return side > 0 ? problem.lb()[id] : problem.ub()[id];
+  const int slot = row_slot_[id - n_];
+  return side > 0 ? row_lower_[slot] : row_upper_[slot];
+}
+
+void QpSolver::compute_d(int id, int side) noexcept {
+  const int n = n_;
+  auto d = d_.head(n);
+  if (id < n) {
+    d = J_.row(id).head(n).transpose();
+  } else {
+    const int slot = row_slot_[id - n];
+    d.noalias() = J_.topLeftCorner(n, n).transpose() * AT_.col(slot).head(n);
+  }
+  if (side < 0) d = -d;
+}
+
+bool QpSolver::add_to_working_set(int id, int side, double multiplier) noexcept {
+  const int n = n_;
+  const int q = q_;
+  // Rotate d[q+1..n-1] into d[q]; the same rotations on J keep J'N = [R; 0].
+  for (int j = n - 1; j > q; --j) {
+    double c = 0.0;
+    double s = 0.0;
+    double h = 0.0;
+    if (!givens(d_[j - 1], d_[j], c, s, h)) continue;
+    d_[j - 1] = h;
+    d_[j] = 0.0;
+    auto left = J_.col(j - 1).head(n);
+    auto right = J_.col(j).head(n);
+    for (int i = 0; i < n; ++i) {
+      const double a = left[i];
+      const double b = right[i];
+      left[i] = c * a + s * b;
+      right[i] = -s * a + c * b;
+    }
+  }
+  if (q >= n || d_[q] == 0.0 || !std::isfinite(d_[q])) return false;
+  R_.col(q).head(q + 1) = d_.head(q + 1);
+  active_id_[q] = id;
+  active_side_[q] = side;
+  u_[q] = multiplier;
+  state_[id] = side;
+  ++q_;
+  return true;
+}
+
+void QpSolver::drop_from_working_set(int k) noexcept {
+  const int n = n_;
+  const int q = q_;
+  state_[active_id_[k]] = 0;
+  for (int j = k; j < q - 1; ++j) {
+    R_.col(j).head(j + 2) = R_.col(j + 1).head(j + 2);
+    active_id_[j] = active_id_[j + 1];
+    active_side_[j] = active_side_[j + 1];
+    u_[j] = u_[j + 1];
+  }
+  // R is now upper Hessenberg from column k on: rotate the subdiagonal away.
+  for (int j = k; j < q - 1; ++j) {
+    double c = 0.0;
+    double s = 0.0;
+    double h = 0.0;
+    if (!givens(R_(j, j), R_(j + 1, j), c, s, h)) continue;
+    R_(j, j) = h;
+    R_(j + 1, j) = 0.0;
+    for (int col = j + 1; col < q - 1; ++col) {
+      const double a = R_(j, col);
+      const double b = R_(j + 1, col);
+      R_(j, col) = c * a + s * b;
+      R_(j + 1, col) = -s * a + c * b;
+    }
+    auto left = J_.col(j).head(n);
+    auto right = J_.col(j + 1).head(n);
+    for (int i = 0; i < n; ++i) {
+      const double a = left[i];
+      const double b = right[i];
+      left[i] = c * a + s * b;
+      right[i] = -s * a + c * b;
+    }
+  }
+  --q_;
+}
+
+void QpSolver::equality_point_from_working_set(const QpProblem& problem) noexcept {
+  // In y = J^-1 x the objective is 1/2|y|^2 + (J'g)'y and the working set reads R'y1 = b, so
+  // y1 = R^-T b, y2 = -J2'g, and the multipliers are u = R^-1 (y1 + J1'g).
+  const int n = n_;
+  const int q = q_;
+  auto c = z_.head(n);
+  c.noalias() = J_.topLeftCorner(n, n).transpose() * problem.g();
+  auto y = work_.head(n);
+  for (int j = 0; j < q; ++j) {
+    const int side = active_side_[j];
+    const double b = side * constraint_bound(problem, active_id_[j], side);
+    const double dot = R_.col(j).head(j).dot(y.head(j));
+    y[j] = (b - dot) / R_(j, j);
+  }
+  y.tail(n - q) = -c.tail(n - q);
+  x_.head(n).noalias() = J_.topLeftCorner(n, n) * y;
+  for (int j = q - 1; j >= 0; --j) {
+    const double dot = R_.row(j).segment(j + 1, q - j - 1).dot(u_.segment(j + 1, q - j - 1));
+    u_[j] = (y[j] + c[j] - dot) / R_(j, j);
+  }
+}
+
+bool QpSolver::is_equality(const QpProblem& problem, int id) const noexcept {
+  if (id < n_) return problem.lb()[id] == problem.ub()[id];
+  const int slot = row_slot_[id - n_];
+  return row_lower_[slot] == row_upper_[slot];
+}
+
+void QpSolver::try_previous_working_set(const QpProblem& problem) noexcept {
+  const int n = n_;
+  for (int k = 0; k < previous_q_ && q_ < n; ++k) {
+    const int id = previous_id_[k];
+    const int side = previous_side_[k];
+    if (id >= n && row_slot_[id - n] < 0) continue;  // row became free
+    if (state_[id] != 0 || std::isinf(constraint_bound(problem, id, side))) continue;
+    compute_d(id, side);
+    const double d2 = d_.segment(q_, n - q_).norm();
+    if (d2 <= settings_.dependency_tolerance * d_.head(n).norm()) continue;
+    add_to_working_set(id, side, 0.0);
+  }
+  // Keep the guess only where its multipliers have the right sign; equalities just flip side.
+  while (q_ > 0) {
+    equality_point_from_working_set(problem);
+    const double scale = std::max(1.0, u_.head(q_).cwiseAbs().maxCoeff());
+    int worst = -1;
+    double worst_value = -1e-12 * scale;
+    for (int j = 0; j < q_; ++j) {
+      if (u_[j] >= 0.0) continue;
+      if (is_equality(problem, active_id_[j])) {
+        u_[j] = -u_[j];
+        active_side_[j] = -active_side_[j];
+        state_[active_id_[j]] = active_side_[j];
+        R_.col(j).head(j + 1) *= -1.0;
+      } else if (u_[j] < worst_value) {
+        worst_value = u_[j];
+        worst = j;
+      }
+    }
+    if (worst < 0) break;
+    drop_from_working_set(worst);
+    ++result_.nwsr;
+  }
+  for (int j = 0; j < q_; ++j) u_[j] = std::max(u_[j], 0.0);
+}
+
+bool QpSolver::most_violated(const QpProblem& problem, int& id, int& side) noexcept {
+  const int n = n_;
+  double best = settings_.feasibility_tolerance;
+  id = -1;
+  side = 0;
+  const auto lb = problem.lb();
+  const auto ub = problem.ub();
+  for (int i = 0; i < n; ++i) {
+    if (state_[i] != 0) continue;
+    const double xi = x_[i];
+    const double lo = lb[i];
+    const double hi = ub[i];
+    if (xi < lo) {
+      const double v = (lo - xi) / std::max(1.0, std::abs(lo));
+      if (v > best) {
+        best = v;
+        id = i;
+        side = 1;
+      }
+    } else if (xi > hi) {
+      const double v = (xi - hi) / std::max(1.0, std::abs(hi));
+      if (v > best) {
+        best = v;
+        id = i;
+        side = -1;
+      }
+    }
+  }
+  const int mf = m_finite_;
+  if (mf > 0) {
+    auto values = row_value_.head(mf);
+    values.noalias() = AT_.topLeftCorner(n, mf).transpose() * x_.head(n);
+    for (int s = 0; s < mf; ++s) {
+      const int row_id = n + row_index_[s];
+      if (state_[row_id] != 0) continue;
+      const double value = values[s];
+      if (value < row_lower_[s]) {
+        const double v = (row_lower_[s] - value) * row_lower_scale_[s];
+        if (v > best) {
+          best = v;
+          id = row_id;
+          side = 1;
+        }
+      } else if (value > row_upper_[s]) {
+        const double v = (value - row_upper_[s]) * row_upper_scale_[s];
+        if (v > best) {
+          best = v;
+          id = row_id;
+          side = -1;
+        }
+      }
+    }
+  }
+  return id >= 0;
+}
+
+QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
+  const auto start = std::chrono::steady_clock::now();
+  start_ = start;
+  n_ = problem.n();
+  m_ = problem.m();
+  q_ = 0;
+  result_.n_ = std::min(n_, max_n_);
+  result_.m_ = std::min(m_, max_m_);
+  result_.nwsr = 0;
+  result_.iterations = 0;
+  result_.iteration_limit_hit = false;
+  result_.time_limit_hit = false;
+  result_.warm_started = false;
+  if (!validate(problem)) return finish(problem, QpStatus::kInvalidInput);
+  const int n = n_;
+  state_.head(n + m_).setZero();
+  if (!factorize(problem)) return finish(problem, QpStatus::kNumericalFailure);
+  if (!prepare_rows(problem)) return finish(problem, QpStatus::kInfeasible);
+
+  if (settings_.warm_start && previous_n_ == n && previous_m_ == m_ && previous_q_ > 0) {
+    result_.warm_started = true;
+    try_previous_working_set(problem);
+  } else {
+    equality_point_from_working_set(problem);
+  }
+
+  for (;;) {
+    int p = -1;
+    int side = 0;
+    if (!most_violated(problem, p, side)) return finish(problem, QpStatus::kOptimal);
+    ++result_.iterations;
+    const double bound = side * constraint_bound(problem, p, side);
+    double u_plus = 0.0;  // multiplier of p while it enters
+    for (;;) {
+      if (result_.nwsr >= settings_.max_iterations) {
+        result_.iteration_limit_hit = true;
+        return finish(problem, QpStatus::kIterationLimit);
+      }
+      if (seconds_since(start) > settings_.max_time) {
+        result_.time_limit_hit = true;
+        return finish(problem, QpStatus::kTimeLimit);
+      }
+      const int q = q_;
+      compute_d(p, side);
+      auto z = z_.head(n);
+      z.noalias() = J_.middleCols(q, n - q).topRows(n) * d_.segment(q, n - q);
+      const double d2_norm2 = d_.segment(q, n - q).squaredNorm();
+      const double d_norm2 = d_.head(n).squaredNorm();
+      // r = R^-1 d1 by back substitution.
+      for (int j = q - 1; j >= 0; --j) {
+        const double dot = R_.row(j).segment(j + 1, q - j - 1).dot(r_.segment(j + 1, q - j - 1));
+        r_[j] = (d_[j] - dot) / R_(j, j);
+      }
+      const double r_floor = 1e-14 * std::max(1.0, r_.head(q).cwiseAbs().maxCoeff());
+      double t1 = kInf;  // dual step until a working-set multiplier reaches zero
+      int k = -1;
+      for (int j = 0; j < q; ++j) {
+        if (r_[j] > r_floor) {
+          const double t = u_[j] / r_[j];
+          if (t < t1) {
+            t1 = t;
+            k = j;
+          }
+        }
+      }
+      const double tol = settings_.dependency_tolerance;
+      const bool dependent = d2_norm2 <= tol * tol * d_norm2;
+      const double slack = side * constraint_value(p) - bound;  // < 0 while p is violated
+      double t2 = kInf;                                         // primal step to satisfy p
+      if (!dependent) t2 = std::max(-slack, 0.0) / d2_norm2;
+      const double t = std::min(t1, t2);
+      if (t == kInf) return finish(problem, QpStatus::kInfeasible);
+      if (t2 < kInf) x_.head(n) += t * z;
+      u_.head(q) -= t * r_.head(q);
+      u_plus += t;
+      if (t2 <= t1) {
+        if (!add_to_working_set(p, side, u_plus)) {
+          return finish(problem, QpStatus::kNumericalFailure);
+        }
+        ++result_.nwsr;
+        break;
+      }
+      u_[k] = 0.0;
+      drop_from_working_set(k);
+      ++result_.nwsr;
+    }
+  }
+}
+
+QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
+  QpResult& res = result_;
+  res.status = status;
+  const int n = res.n_;
+  const int m = res.m_;
+  auto x = res.x_.head(n);
+  auto yb = res.bound_multipliers_.head(n);
+  auto ya = res.row_multipliers_.head(m);
+  yb.setZero();
+  ya.setZero();
+  if (status == QpStatus::kInvalidInput || status == QpStatus::kNumericalFailure) {
+    x.setZero();
+    res.nac = 0;
+    res.objective = 0.0;
+    res.kkt = QpKktResiduals{kInf, kInf, kInf};
+    reset_warm_start();
+    res.solve_time = seconds_since(start_);
+    return status;
+  }
+  if (status == QpStatus::kInfeasible && q_ == 0 && n > 0) {
+    // Rejected before iterating (zero row): report the unconstrained minimiser.
+    equality_point_from_working_set(problem);
+  }
+  x = x_.head(n);
+  for (int j = 0; j < q_; ++j) {
+    const int id = active_id_[j];
+    const double y = active_side_[j] * u_[j];
+    if (id < n) {
+      yb[id] = y;
+    } else {
+      ya[id - n] = y;
+    }
+  }
+  res.nac = q_;
+  const auto H = problem.H();
+  const auto g = problem.g();
+  const auto A = problem.A();
+  auto hx = work_.head(n);
+  hx.noalias() = H * x;
+  res.objective = 0.5 * x.dot(hx) + g.dot(x);
+  auto aty = d_.head(n);
+  aty.noalias() = A.transpose() * ya;
+  const double scale =
+      std::max({1.0, hx.cwiseAbs().maxCoeff(), g.cwiseAbs().maxCoeff(), aty.cwiseAbs().maxCoeff()});
+  double stationarity = 0.0;
+  for (int i = 0; i < n; ++i) {
+    stationarity = std::max(stationarity, std::abs(hx[i] + g[i] - yb[i] - aty[i]));
+  }
+  res.kkt.stationarity = n > 0 ? stationarity / scale : 0.0;
+  double primal = 0.0;
+  double complementarity = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double lo = problem.lb()[i];
+    const double hi = problem.ub()[i];
+    if (lo > -kInf) primal = std::max(primal, (lo - x[i]) / std::max(1.0, std::abs(lo)));
+    if (hi < kInf) primal = std::max(primal, (x[i] - hi) / std::max(1.0, std::abs(hi)));
+    if (yb[i] > 0.0) {
+      complementarity =
+          std::max(complementarity, yb[i] * std::abs(x[i] - lo) / std::max(1.0, std::abs(lo)));
+    } else if (yb[i] < 0.0) {
+      complementarity =
+          std::max(complementarity, -yb[i] * std::abs(hi - x[i]) / std::max(1.0, std::abs(hi)));
+    }
+  }
+  auto ax = work2_.head(m);
+  ax.noalias() = A * x;
+  for (int i = 0; i < m; ++i) {
+    const double lo = problem.lbA()[i];
+    const double hi = problem.ubA()[i];
+    const double norm = A.row(i).norm();
+    if (lo > -kInf) primal = std::max(primal, (lo - ax[i]) / std::max({1.0, norm, std::abs(lo)}));
+    if (hi < kInf) primal = std::max(primal, (ax[i] - hi) / std::max({1.0, norm, std::abs(hi)}));
+    if (ya[i] > 0.0) {
+      complementarity = std::max(
+          complementarity, ya[i] * std::abs(ax[i] - lo) / std::max({1.0, norm, std::abs(lo)}));
+    } else if (ya[i] < 0.0) {
+      complementarity = std::max(
+          complementarity, -ya[i] * std::abs(hi - ax[i]) / std::max({1.0, norm, std::abs(hi)}));
+    }
+  }
+  res.kkt.primal_feasibility = std::max(primal, 0.0);
+  res.kkt.complementarity = complementarity;
+  if (status == QpStatus::kInfeasible) {
+    reset_warm_start();
+  } else {
+    previous_n_ = n_;
+    previous_m_ = m_;
+    previous_q_ = q_;
+    previous_id_.head(q_) = active_id_.head(q_);
+    previous_side_.head(q_) = active_side_.head(q_);
+  }
+  res.solve_time = seconds_since(start_);
+  return status;
+}
+
+}  // namespace ikinqp
