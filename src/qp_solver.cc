@@ -292,6 +292,14 @@ bool QpSolver::is_equality(const QpProblem& problem, int id) const noexcept {
   return row_lower_[slot] == row_upper_[slot];
 }
 
+void QpSolver::flip_side(int j) noexcept {
+  // Negating a normal negates its column of J'N = [R; 0]; R stays triangular.
+  u_[j] = -u_[j];
+  active_side_[j] = -active_side_[j];
+  state_[active_id_[j]] = active_side_[j];
+  R_.col(j).head(j + 1) *= -1.0;
+}
+
 void QpSolver::try_previous_working_set(const QpProblem& problem) noexcept {
   const int n = n_;
   for (int k = 0; k < previous_q_ && q_ < n; ++k) {
@@ -313,10 +321,7 @@ void QpSolver::try_previous_working_set(const QpProblem& problem) noexcept {
     for (int j = 0; j < q_; ++j) {
       if (u_[j] >= 0.0) continue;
       if (is_equality(problem, active_id_[j])) {
-        u_[j] = -u_[j];
-        active_side_[j] = -active_side_[j];
-        state_[active_id_[j]] = active_side_[j];
-        R_.col(j).head(j + 1) *= -1.0;
+        flip_side(j);
       } else if (u_[j] < worst_value) {
         worst_value = u_[j];
         worst = j;
@@ -411,10 +416,22 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
     equality_point_from_working_set(problem);
   }
 
+  bool polished = false;
   for (;;) {
     int p = -1;
     int side = 0;
-    if (!most_violated(problem, p, side)) return finish(problem, QpStatus::kOptimal);
+    if (!most_violated(problem, p, side)) {
+      if (polished) return finish(problem, QpStatus::kOptimal);
+      // The steps x += t z drift off the working set by rounding; project back once and
+      // re-check, so active constraints hold to rounding of one solve.
+      polished = true;
+      equality_point_from_working_set(problem);
+      for (int j = 0; j < q_; ++j) {
+        if (u_[j] < 0.0 && is_equality(problem, active_id_[j])) flip_side(j);
+        u_[j] = std::max(u_[j], 0.0);
+      }
+      continue;
+    }
     ++result_.iterations;
     const double bound = side * constraint_bound(problem, p, side);
     double u_plus = 0.0;  // multiplier of p while it enters
@@ -555,7 +572,9 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
     }
   }
   res.kkt.primal_feasibility = std::max(primal, 0.0);
-  res.kkt.complementarity = complementarity;
+  const double y_scale = std::max(
+      {1.0, n > 0 ? yb.cwiseAbs().maxCoeff() : 0.0, m > 0 ? ya.cwiseAbs().maxCoeff() : 0.0});
+  res.kkt.complementarity = complementarity / y_scale;
   if (status == QpStatus::kInfeasible) {
     reset_warm_start();
   } else {

@@ -39,7 +39,7 @@ struct QpSettings {
 //   primal_feasibility = largest violation, divided by max(1, |bound|) for bounds and by
 //                        max(1, ||a_i||_2, |bound|) for rows
 //   complementarity = max |y_i| * |slack_i| with the same scaling, on the side the sign of y_i
-//                     selects
+//                     selects, divided by max(1, ||y||)
 struct QpKktResiduals {
   double stationarity = 0.0;
   double primal_feasibility = 0.0;
@@ -105,6 +105,7 @@ class QpSolver {
   double constraint_value(int id) const noexcept;        // x_i or a_i'x at the current x
   double constraint_bound(const QpProblem& problem, int id, int side) const noexcept;
   bool is_equality(const QpProblem& problem, int id) const noexcept;
+  void flip_side(int j) noexcept;  // equality in the working set: use its other side
   bool add_to_working_set(int id, int side, double multiplier) noexcept;
   void drop_from_working_set(int k) noexcept;
   void equality_point_from_working_set(const QpProblem& problem) noexcept;
