@@ -2,13 +2,13 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <urdf_parser/urdf_parser.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <set>
 #include <sstream>
-#include <urdf_parser/urdf_parser.h>
 
 namespace ikinqp::config {
 namespace {
@@ -207,12 +207,14 @@ Shape read_shape(MapReader r) {
     const Eigen::Vector3d to = r.vec3("to");
     s = Shape::capsule(from, to, positive_size(r, "radius"));
   } else if (type == "box") {
-    const Eigen::Isometry3d pose = r.has("pose") ? read_pose(r.map("pose")) : Eigen::Isometry3d::Identity();
+    const Eigen::Isometry3d pose =
+        r.has("pose") ? read_pose(r.map("pose")) : Eigen::Isometry3d::Identity();
     const Eigen::Vector3d half = r.vec3("half_extents");
     if (!(half.minCoeff() > 0.0)) r.fail("half_extents", "expected sizes > 0");
     s = Shape::box(pose, half);
   } else if (type == "cylinder") {
-    const Eigen::Isometry3d pose = r.has("pose") ? read_pose(r.map("pose")) : Eigen::Isometry3d::Identity();
+    const Eigen::Isometry3d pose =
+        r.has("pose") ? read_pose(r.map("pose")) : Eigen::Isometry3d::Identity();
     const double radius = positive_size(r, "radius");
     s = Shape::cylinder(pose, radius, positive_size(r, "half_length"));
   } else if (type == "halfspace") {
@@ -257,8 +259,8 @@ RobotCollision load_collision(const std::string& path, const std::vector<std::st
     check_link(top, key, link, links, "the URDF");
     if (!kv.second.IsSequence()) top.fail(key, "expected a list of shapes");
     for (std::size_t i = 0; i < kv.second.size(); ++i) {
-      out.shapes.push_back({link, read_shape(MapReader(kv.second[i], path,
-                                                       key + "[" + std::to_string(i) + "]"))});
+      out.shapes.push_back(
+          {link, read_shape(MapReader(kv.second[i], path, key + "[" + std::to_string(i) + "]"))});
     }
   }
   if (top.has("exclude")) {
@@ -344,7 +346,8 @@ Scenario load_scenario(const std::string& path) {
     if (c.d_infl <= c.d_buff) r.fail("d_infl", "expected d_infl > d_buff");
     c.xi = r.positive("xi", c.xi);
     c.twist_weight_position = r.non_negative("twist_weight_position", c.twist_weight_position);
-    c.twist_weight_orientation = r.non_negative("twist_weight_orientation", c.twist_weight_orientation);
+    c.twist_weight_orientation =
+        r.non_negative("twist_weight_orientation", c.twist_weight_orientation);
     c.pose_gain_position = r.non_negative("pose_gain_position", c.pose_gain_position);
     c.pose_gain_orientation = r.non_negative("pose_gain_orientation", c.pose_gain_orientation);
     c.damping = r.non_negative("damping", c.damping);
@@ -363,8 +366,8 @@ Scenario load_scenario(const std::string& path) {
                           c.gradient);
     c.broad_phase = r.flag("broad_phase", c.broad_phase);
     c.warm_start = r.flag("warm_start", c.warm_start);
-    c.profile = r.choice("profile", {{"versine", Profile::kVersine}, {"quintic", Profile::kQuintic}},
-                         c.profile);
+    c.profile = r.choice(
+        "profile", {{"versine", Profile::kVersine}, {"quintic", Profile::kQuintic}}, c.profile);
     c.qp_max_iterations = static_cast<int>(r.integer("qp_max_iterations", c.qp_max_iterations));
     if (c.qp_max_iterations < 1) r.fail("qp_max_iterations", "expected an integer >= 1");
     c.qp_max_time = r.positive("qp_max_time", c.qp_max_time);

@@ -14,8 +14,8 @@ namespace fs = std::filesystem;
 const std::string kConfigDir = std::string(IKINQP_SOURCE_DIR) + "/config";
 
 TEST(Scenario, LoadsEveryShippedScenario) {
-  for (const char* name : {"scenario1_floor", "scenario2_sphere", "scenario3_two_arms",
-                           "four_arms"}) {
+  for (const char* name :
+       {"scenario1_floor", "scenario2_sphere", "scenario3_two_arms", "four_arms"}) {
     const Scenario sc = load_scenario(kConfigDir + "/" + name + ".yaml");
     EXPECT_EQ(sc.name, name);
     ASSERT_FALSE(sc.arms.empty());
@@ -31,7 +31,8 @@ TEST(Scenario, PaperScenariosHaveTheirGeometry) {
   const Scenario s2 = load_scenario(kConfigDir + "/scenario2_sphere.yaml");
   ASSERT_EQ(s2.environment.size(), 2u);
   EXPECT_EQ(s2.environment[1].shape.type, ShapeType::kSphere);
-  EXPECT_TRUE(s2.environment[1].shape.pose.translation().isApprox(Eigen::Vector3d(-0.25, 0.2, 0.5)));
+  EXPECT_TRUE(
+      s2.environment[1].shape.pose.translation().isApprox(Eigen::Vector3d(-0.25, 0.2, 0.5)));
   EXPECT_DOUBLE_EQ(s2.environment[1].shape.radius, 0.1);
   const Scenario s3 = load_scenario(kConfigDir + "/scenario3_two_arms.yaml");
   ASSERT_EQ(s3.arms.size(), 2u);
@@ -53,8 +54,9 @@ class BadScenario : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("ikinqp_scenario_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+           ("ikinqp_scenario_test_" +
+            std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_ / "gen3");
     fs::copy_file(kConfigDir + "/gen3/gen3.urdf", dir_ / "gen3/gen3.urdf",
                   fs::copy_options::overwrite_existing);
@@ -115,7 +117,8 @@ TEST_F(BadScenario, MissingFile) {
 
 TEST_F(BadScenario, WrongType) {
   expect_refused(variant("  xi: 20", "  xi: fast"), {"controller.xi", "expected a number", "fast"});
-  expect_refused(variant("  radius: 0.9", "  radius: [0.9]"), {"waypoints.radius", "expected a number"});
+  expect_refused(variant("  radius: 0.9", "  radius: [0.9]"),
+                 {"waypoints.radius", "expected a number"});
   expect_refused(variant("  profile: quintic", "  profile: cubic"),
                  {"controller.profile", "versine, quintic", "cubic"});
   expect_refused(variant("base: {position: [0, 0, 0]", "base: {position: [0, 0]"),
@@ -147,7 +150,8 @@ TEST_F(BadScenario, DuplicateArmName) {
 TEST_F(BadScenario, UnknownLink) {
   std::ifstream in(kConfigDir + "/gen3/gen3_collision.yaml");
   std::string collision(std::istreambuf_iterator<char>(in), {});
-  collision.replace(collision.find("  - [base_link, HalfArm1_Link]"), 30, "  - [base_link, Elbow_Link]");
+  collision.replace(collision.find("  - [base_link, HalfArm1_Link]"), 30,
+                    "  - [base_link, Elbow_Link]");
   write("gen3/gen3_collision.yaml", collision);
   expect_refused(write("scenario.yaml", base_), {"exclude[0]", "unknown link 'Elbow_Link'"});
   expect_refused(variant("    q_init:", "    tip_link: Tool_Link\n    q_init:"),

@@ -21,7 +21,9 @@
 namespace {
 
 // Distinct, non-trivial values: an array or field copied wrongly shows up.
-double value(int i) { return 0.125 * i - 3.0 + 1e-9 * i * i; }
+double value(int i) {
+  return 0.125 * i - 3.0 + 1e-9 * i * i;
+}
 
 ikinqp::state_t sample_state() {
   ikinqp::state_t m;
@@ -138,8 +140,10 @@ std::vector<std::uint8_t> encode(const Msg& m) {
 
 const std::map<std::string, std::vector<std::uint8_t>>& samples() {
   static const std::map<std::string, std::vector<std::uint8_t>> all = {
-      {"RT_STATE", encode(sample_state())},       {"RT_COMMAND", encode(sample_command())},
-      {"RT_WAYPOINT", encode(sample_waypoint())}, {"RT_OBSTACLE", encode(sample_obstacle())},
+      {"RT_STATE", encode(sample_state())},
+      {"RT_COMMAND", encode(sample_command())},
+      {"RT_WAYPOINT", encode(sample_waypoint())},
+      {"RT_OBSTACLE", encode(sample_obstacle())},
       {"RT_STATUS", encode(sample_status())}};
   return all;
 }

@@ -1,0 +1,93 @@
+// Task-space waypoint trajectories of one end effector: a fixed-capacity queue of waypoints,
+// each a segment from the pose held when it starts to its goal, with zero terminal velocity.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
+
+namespace ikinqp {
+
+// Time-scaling s(tau), tau = t / T in [0, 1]:
+//   versine (the paper):  s = (1 - cos(pi tau)) / 2; zero velocity, non-zero acceleration at both
+//                         ends (a jerk spike at every switch)
+//   quintic:              s = 10 tau^3 - 15 tau^4 + 6 tau^5; zero velocity and acceleration at both
+//   ends
+enum class Profile : std::uint8_t { kVersine, kQuintic };
+
+const char* to_string(Profile profile) noexcept;
+
+struct Waypoint {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();               // world [m]
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // world, unit
+  double duration = 1.0;                                            // [s], > 0
+  bool replace = false;  // true: drop the queue and start from the current pose now
+  std::int64_t id = 0;   // the sender's number, for reporting
+};
+
+enum class WaypointError : std::uint8_t {
+  kNone,
+  kNonFinite,          // NaN or inf in position, orientation or duration
+  kNonUnitQuaternion,  // | |q| - 1 | > 1e-3
+  kBadDuration,        // duration <= 0 or above kMaxDuration
+  kQueueFull,
+  kUnknownArm,  // used by the controller
+};
+
+const char* to_string(WaypointError error) noexcept;
+
+// Checks a waypoint without changing anything.
+WaypointError validate(const Waypoint& waypoint) noexcept;
+
+// Desired end-effector motion at one instant (world frame).
+struct PoseSample {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // [m]
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d linear_velocity = Eigen::Vector3d::Zero();   // [m/s]
+  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  // [rad/s]
+};
+
+class PoseTrajectory {
+ public:
+  static constexpr int kCapacity = 64;         // queued waypoints, including the active one
+  static constexpr double kMaxDuration = 1e6;  // [s]
+
+  explicit PoseTrajectory(Profile profile = Profile::kQuintic) noexcept : profile_(profile) {}
+
+  // Holds `pose` with zero velocity and forgets every waypoint.
+  void reset(const Eigen::Isometry3d& pose) noexcept;
+
+  // Queues (or, with replace, starts at once) a waypoint. Nothing changes on error.
+  WaypointError push(const Waypoint& waypoint) noexcept;
+
+  // Advances by dt [s] and writes the desired motion. `current` is the pose a segment starts from
+  // when it becomes active (the arm's reference pose: where the arm really is, even if it could
+  // not reach the previous goal).
+  void step(double dt, const Eigen::Isometry3d& current, PoseSample& out) noexcept;
+
+  int queued() const noexcept { return count_; }  // waypoints held, including the active one
+  bool active() const noexcept { return segment_started_; }
+  Profile profile() const noexcept { return profile_; }
+  const PoseSample& last() const noexcept { return last_; }
+
+ private:
+  void start_segment(const Eigen::Isometry3d& from) noexcept;
+  void pop() noexcept;
+
+  Profile profile_;
+  std::array<Waypoint, kCapacity> queue_{};  // ring buffer
+  int head_ = 0;
+  int count_ = 0;
+  bool segment_started_ = false;
+  double t_ = 0.0;  // time into the active segment [s]
+  Eigen::Vector3d p0_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d r0_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d dp_ = Eigen::Vector3d::Zero();  // goal - start [m]
+  Eigen::Vector3d dw_ = Eigen::Vector3d::Zero();  // log(R0' R1), in the start frame [rad]
+  PoseSample last_;
+};
+
+// s(tau) and ds/dtau of a profile, tau clamped to [0, 1].
+void time_scaling(Profile profile, double tau, double& s, double& ds) noexcept;
+
+}  // namespace ikinqp

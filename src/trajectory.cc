@@ -1,0 +1,128 @@
+#include "ikinqp/trajectory.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "ikinqp/so3.h"
+
+namespace ikinqp {
+
+const char* to_string(Profile profile) noexcept {
+  return profile == Profile::kVersine ? "versine" : "quintic";
+}
+
+const char* to_string(WaypointError error) noexcept {
+  switch (error) {
+    case WaypointError::kNone:
+      return "ok";
+    case WaypointError::kNonFinite:
+      return "non-finite number";
+    case WaypointError::kNonUnitQuaternion:
+      return "non-unit quaternion";
+    case WaypointError::kBadDuration:
+      return "duration not in (0, 1e6] s";
+    case WaypointError::kQueueFull:
+      return "waypoint queue full";
+    case WaypointError::kUnknownArm:
+      return "unknown arm";
+  }
+  return "unknown error";
+}
+
+WaypointError validate(const Waypoint& w) noexcept {
+  if (!w.position.allFinite() || !w.orientation.coeffs().allFinite() ||
+      !std::isfinite(w.duration)) {
+    return WaypointError::kNonFinite;
+  }
+  if (std::abs(w.orientation.norm() - 1.0) > 1e-3) return WaypointError::kNonUnitQuaternion;
+  if (!(w.duration > 0.0) || w.duration > PoseTrajectory::kMaxDuration) {
+    return WaypointError::kBadDuration;
+  }
+  return WaypointError::kNone;
+}
+
+void time_scaling(Profile profile, double tau, double& s, double& ds) noexcept {
+  tau = std::fmin(1.0, std::fmax(0.0, tau));
+  if (profile == Profile::kVersine) {
+    s = 0.5 * (1.0 - std::cos(std::numbers::pi * tau));
+    ds = 0.5 * std::numbers::pi * std::sin(std::numbers::pi * tau);
+  } else {
+    const double t2 = tau * tau;
+    s = t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2);
+    ds = 30.0 * t2 * (1.0 - 2.0 * tau + t2);
+  }
+}
+
+void PoseTrajectory::reset(const Eigen::Isometry3d& pose) noexcept {
+  head_ = 0;
+  count_ = 0;
+  segment_started_ = false;
+  t_ = 0.0;
+  last_ = PoseSample{};
+  last_.position = pose.translation();
+  last_.rotation = pose.linear();
+}
+
+WaypointError PoseTrajectory::push(const Waypoint& waypoint) noexcept {
+  const WaypointError error = validate(waypoint);
+  if (error != WaypointError::kNone) return error;
+  if (waypoint.replace) {
+    head_ = 0;
+    count_ = 0;
+    segment_started_ = false;  // the new segment starts from the current pose at the next step
+  } else if (count_ == kCapacity) {
+    return WaypointError::kQueueFull;
+  }
+  Waypoint& slot = queue_[static_cast<std::size_t>((head_ + count_) % kCapacity)];
+  slot = waypoint;
+  slot.orientation.normalize();
+  ++count_;
+  return WaypointError::kNone;
+}
+
+void PoseTrajectory::pop() noexcept {
+  head_ = (head_ + 1) % kCapacity;
+  --count_;
+  segment_started_ = false;
+}
+
+void PoseTrajectory::start_segment(const Eigen::Isometry3d& from) noexcept {
+  const Waypoint& w = queue_[static_cast<std::size_t>(head_)];
+  p0_ = from.translation();
+  r0_ = from.linear();
+  dp_ = w.position - p0_;
+  dw_ = so3_log(r0_.transpose() * w.orientation.toRotationMatrix());
+  t_ = 0.0;
+  segment_started_ = true;
+}
+
+void PoseTrajectory::step(double dt, const Eigen::Isometry3d& current, PoseSample& out) noexcept {
+  if (count_ > 0 && !segment_started_) start_segment(current);
+  if (!segment_started_) {  // nothing to do: hold the last desired pose
+    last_.linear_velocity.setZero();
+    last_.angular_velocity.setZero();
+    out = last_;
+    return;
+  }
+  const double duration = queue_[static_cast<std::size_t>(head_)].duration;
+  t_ += dt;
+  // Snap to the goal within half a step: summing dt drifts, and a segment must end on a cycle.
+  const bool done = t_ > duration - 0.5 * dt;
+  if (done) t_ = duration;
+  double s = 0.0;
+  double ds = 0.0;
+  time_scaling(profile_, t_ / duration, s, ds);
+  last_.position = p0_ + s * dp_;
+  last_.rotation = r0_ * so3_exp(s * dw_);
+  last_.linear_velocity = (ds / duration) * dp_;
+  // The rotation turns about the fixed axis dw_ of the start frame: world rate R0 dw s'.
+  last_.angular_velocity = r0_ * dw_ * (ds / duration);
+  if (done) {  // goal reached: zero terminal velocity, next waypoint at the next step
+    last_.linear_velocity.setZero();
+    last_.angular_velocity.setZero();
+    pop();
+  }
+  out = last_;
+}
+
+}  // namespace ikinqp
