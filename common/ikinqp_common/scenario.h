@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "ikinqp/controller_settings.h"
 #include "ikinqp/shape.h"
 
 namespace ikinqp::config {
@@ -50,33 +51,9 @@ struct EnvironmentShape {
   Shape shape;  // in the world frame
 };
 
-enum class GradientMode : std::uint8_t { kAnalytic, kFiniteDifference };
-enum class Profile : std::uint8_t { kVersine, kQuintic };
-
-struct ControllerConfig {
-  double d_buff = 0.02;                   // kept clearance between any pair [m]
-  double d_infl = 0.15;                   // pairs farther than this are not rows [m]
-  double xi = 20.0;                       // velocity-damper gain [1/s], < rate
-  double twist_weight_position = 1.0;     // weight of |J_p v - pd_dot|^2 [1/(m/s)^2]
-  double twist_weight_orientation = 0.3;  // weight of |J_w v - w_d|^2 [1/(rad/s)^2]
-  double pose_gain_position = 10.0;       // K = gamma dt: position error feedback [1/s]
-  double pose_gain_orientation = 10.0;    // orientation error feedback [1/s]
-  double damping = 1e-3;                  // lambda: weight of |v|^2 [1/(rad/s)^2]
-  double smoothing = 1e-2;                // mu: weight of |v - v_prev|^2
-  double posture = 1e-4;                  // nu: weight of the posture term
-  double posture_gain = 1.0;              // k_post [1/s]
-  double acceleration_limit = 0.0;        // [rad/s^2]; 0 = no acceleration bounds
-  double slack_weight = 1e6;              // penalty on collision-row slack (fallback)
-  double finite_difference_step = 1e-6;   // delta_q of the paper's gradient [rad]
-  GradientMode gradient = GradientMode::kAnalytic;
-  bool broad_phase = true;
-  bool warm_start = true;
-  Profile profile = Profile::kQuintic;
-  int qp_max_iterations = 500;  // working-set changes per solve
-  double qp_max_time = 5e-4;    // per solve [s]
-  int obstacle_capacity = 16;   // runtime obstacle slots
-  std::string dump_qp;          // file to append every QP to; empty = off
-};
+using ControllerConfig = ikinqp::ControllerSettings;
+using ikinqp::GradientMode;
+using ikinqp::Profile;
 
 struct LcmConfig {
   std::string url = "udpm://239.255.76.67:7667?ttl=0";

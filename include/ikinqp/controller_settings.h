@@ -1,0 +1,51 @@
+// The controller's weights, limits and modes: a plain struct with in-class defaults.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "ikinqp/trajectory.h"
+
+namespace ikinqp {
+
+enum class GradientMode : std::uint8_t {
+  kAnalytic,          // n' (Jp_A(p_a) - Jp_B(p_b)): one distance query per pair
+  kFiniteDifference,  // the paper's symmetric difference: 2 dof extra queries per pair
+};
+
+const char* to_string(GradientMode mode) noexcept;
+
+struct ControllerSettings {
+  double d_buff = 0.02;                   // clearance kept between any pair [m]
+  double d_infl = 0.15;                   // pairs farther apart get no row [m]
+  double xi = 20.0;                       // velocity-damper gain [1/s]; < 1/dt
+  double twist_weight_position = 1.0;     // weight of |J_p v - pd_dot|^2 [1/(m/s)^2]
+  double twist_weight_orientation = 0.3;  // weight of |J_w v - w_d|^2 [1/(rad/s)^2]
+  double pose_gain_position = 10.0;       // K = gamma dt: position error feedback [1/s]
+  double pose_gain_orientation = 10.0;    // orientation error feedback [1/s]
+  double damping = 1e-3;                  // lambda: weight of |v|^2 [1/(rad/s)^2]
+  double smoothing = 1e-2;                // mu: weight of |v - v_prev|^2 [1/(rad/s)^2]
+  double posture = 1e-4;                  // nu: weight of |v - k_post (q_post - q)|^2
+  double posture_gain = 1.0;              // k_post [1/s]
+  double acceleration_limit = 0.0;        // [rad/s^2]; 0 = no acceleration bounds
+  double slack_weight = 1e6;              // penalty on collision-row slack in the fallback
+  double finite_difference_step = 1e-6;   // delta_q of the paper's gradient [rad]
+  GradientMode gradient = GradientMode::kAnalytic;
+  bool broad_phase = true;  // false: every candidate pair is checked every cycle
+  bool warm_start = true;   // start each QP from the previous working set
+  Profile profile = Profile::kQuintic;
+  int qp_max_iterations = 500;  // working-set changes per solve
+  double qp_max_time = 5e-4;    // per solve [s]
+  int obstacle_capacity = 16;   // runtime obstacle slots
+  std::string dump_qp;          // adapters append every QP to this file; empty = off
+
+  // The paper's configuration: finite-difference gradients, no broad phase, cold starts.
+  static ControllerSettings paper_mode(ControllerSettings s) {
+    s.gradient = GradientMode::kFiniteDifference;
+    s.broad_phase = false;
+    s.warm_start = false;
+    return s;
+  }
+};
+
+}  // namespace ikinqp
