@@ -30,7 +30,7 @@ extern "C" {
 void* __libc_malloc(std::size_t size);                     // NOLINT(bugprone-reserved-identifier)
 void* __libc_calloc(std::size_t count, std::size_t size);  // NOLINT(bugprone-reserved-identifier)
 void* __libc_realloc(void* ptr, std::size_t size);         // NOLINT(bugprone-reserved-identifier)
-void* __libc_memalign(std::size_t alignment, std::size_t size);  // NOLINT
+void __libc_free(void* ptr);                               // NOLINT(bugprone-reserved-identifier)
 void* malloc(std::size_t size) {
   note_allocation();
   return __libc_malloc(size);
@@ -55,16 +55,16 @@ void* operator new[](std::size_t size) {
   return operator new(size);
 }
 void operator delete(void* ptr) noexcept {
-  std::free(ptr);
+  __libc_free(ptr);
 }
 void operator delete[](void* ptr) noexcept {
-  std::free(ptr);
+  __libc_free(ptr);
 }
 void operator delete(void* ptr, std::size_t /*size*/) noexcept {
-  std::free(ptr);
+  __libc_free(ptr);
 }
 void operator delete[](void* ptr, std::size_t /*size*/) noexcept {
-  std::free(ptr);
+  __libc_free(ptr);
 }
 
 namespace ikinqp {
@@ -197,6 +197,14 @@ double objective(const QpProblem& p, const Eigen::VectorXd& x) {
   return 0.5 * x.dot(p.H() * x) + p.g().dot(x);
 }
 
+// Tests run on loaded machines: only the time-cap test uses a real time cap.
+QpSettings untimed(bool warm_start = true) {
+  QpSettings settings;
+  settings.max_time = 10.0;
+  settings.warm_start = warm_start;
+  return settings;
+}
+
 // ---- Tests ----------------------------------------------------------------------------------
 
 TEST(QpSolver, StatusNames) {
@@ -213,7 +221,7 @@ TEST(QpSolver, UnconstrainedAndSimpleBound) {
   p.H() << 2.0, 0.0, 0.0, 2.0;
   p.g() << -2.0, -4.0;  // minimiser (1, 2)
   p.resize(2, 0);
-  QpSolver solver(2, 1);
+  QpSolver solver(2, 1, untimed());
   ASSERT_EQ(solver.solve(p), QpStatus::kOptimal);
   EXPECT_NEAR(solver.result().x()[0], 1.0, 1e-14);
   EXPECT_NEAR(solver.result().x()[1], 2.0, 1e-14);
@@ -241,9 +249,7 @@ TEST(QpSolver, RandomProblemsMeetKkt) {
   std::uniform_int_distribution<int> pick_n(1, 30);
   std::uniform_int_distribution<int> pick_m(0, 100);
   std::uniform_int_distribution<int> pick_cond(0, 8);
-  QpSettings settings;
-  settings.max_time = 1.0;  // the 64 x 512 problems need more than a control cycle
-  QpSolver solver(64, 512, settings);
+  QpSolver solver(64, 512, untimed());
   int optimal = 0;
   long total_nwsr = 0;
   for (int trial = 0; trial < 10000; ++trial) {
@@ -272,6 +278,486 @@ TEST(QpSolver, RandomProblemsMeetKkt) {
                 1e-9 * std::max(1.0, std::abs(solver.result().objective)));
   }
   std::printf("optimal %d, mean nwsr %.2f\n", optimal, static_cast<double>(total_nwsr) / 10000);
+}
+
+TEST(QpSolver, KktCheckerRejectsWrongAnswers) {
+  // Negative control: the oracle must be able to fail.
+  std::mt19937 rng(7);
+  QpSolver solver(10, 20, untimed());
+  ProblemOptions options;
+  options.free_fraction = 0.0;
+  const QpProblem p = random_problem(rng, 10, 20, options);
+  ASSERT_EQ(solver.solve(p), QpStatus::kOptimal);
+  ASSERT_GT(solver.result().nac, 0);
+  ASSERT_TRUE(check_kkt(p, solver.result(), 1e-8));
+  QpResult wrong = solver.result();
+  QpProblem shifted = p;
+  shifted.g()[0] += 1e-3;  // same answer, different problem
+  EXPECT_FALSE(check_kkt(shifted, wrong, 1e-8));
+  QpProblem tightened = p;
+  for (int i = 0; i < 10; ++i) {
+    if (solver.result().bound_multipliers()[i] == 0.0) {
+      tightened.lb()[i] = solver.result().x()[i] + 1.0;
+      tightened.ub()[i] = kInf;
+      break;
+    }
+  }
+  EXPECT_FALSE(check_kkt(tightened, wrong, 1e-8));
+}
+
+// ---- Enumeration oracle ---------------------------------------------------------------------
+// Every active set (each bound/row at lower, upper or inactive; at most n active) gives an
+// equality-constrained KKT system; a primal-feasible solution with correctly signed multipliers
+// is the unique optimum of a strictly convex QP. None at all means the QP is infeasible.
+
+struct OracleAnswer {
+  bool feasible = false;
+  Eigen::VectorXd x;
+};
+
+class EnumerationOracle {
+ public:
+  explicit EnumerationOracle(const QpProblem& p) : p_(p), n_(p.n()) {
+    for (int i = 0; i < p.n(); ++i) {
+      Eigen::VectorXd normal = Eigen::VectorXd::Unit(n_, i);
+      add(normal, p.lb()[i], p.ub()[i]);
+    }
+    for (int i = 0; i < p.m(); ++i) add(p.A().row(i).transpose(), p.lbA()[i], p.ubA()[i]);
+  }
+
+  OracleAnswer solve() {
+    answer_ = OracleAnswer{};
+    active_.clear();
+    recurse(0);
+    return answer_;
+  }
+
+ private:
+  struct Constraint {
+    Eigen::VectorXd normal;
+    double lo;
+    double hi;
+  };
+  struct Active {
+    int index;
+    int side;  // +1 lower, -1 upper, 0 equality
+  };
+
+  void add(const Eigen::VectorXd& normal, double lo, double hi) {
+    if (lo == -kInf && hi == kInf) return;
+    constraints_.push_back({normal, lo, hi});
+  }
+
+  void recurse(std::size_t c) {
+    if (answer_.feasible) return;
+    if (c == constraints_.size()) {
+      evaluate();
+      return;
+    }
+    recurse(c + 1);
+    if (static_cast<int>(active_.size()) >= n_) return;
+    const Constraint& con = constraints_[c];
+    const int index = static_cast<int>(c);
+    if (con.lo == con.hi) {
+      active_.push_back({index, 0});
+      recurse(c + 1);
+      active_.pop_back();
+      return;
+    }
+    if (con.lo > -kInf) {
+      active_.push_back({index, 1});
+      recurse(c + 1);
+      active_.pop_back();
+    }
+    if (con.hi < kInf) {
+      active_.push_back({index, -1});
+      recurse(c + 1);
+      active_.pop_back();
+    }
+  }
+
+  void evaluate() {
+    const int k = static_cast<int>(active_.size());
+    Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(n_ + k, n_ + k);
+    Eigen::VectorXd rhs(n_ + k);
+    kkt.topLeftCorner(n_, n_) = p_.H();
+    rhs.head(n_) = -p_.g();
+    for (int j = 0; j < k; ++j) {
+      const Constraint& con = constraints_[active_[j].index];
+      kkt.block(0, n_ + j, n_, 1) = -con.normal;
+      kkt.block(n_ + j, 0, 1, n_) = con.normal.transpose();
+      rhs[n_ + j] = active_[j].side < 0 ? con.hi : con.lo;
+    }
+    Eigen::FullPivLU<Eigen::MatrixXd> lu(kkt);
+    if (!lu.isInvertible()) return;
+    const Eigen::VectorXd sol = lu.solve(rhs);
+    const Eigen::VectorXd x = sol.head(n_);
+    const double tol = 1e-9;
+    for (int j = 0; j < k; ++j) {
+      const double u = sol[n_ + j];
+      const double u_tol = tol * std::max(1.0, sol.tail(k).lpNorm<Eigen::Infinity>());
+      if (active_[j].side > 0 && u < -u_tol) return;
+      if (active_[j].side < 0 && u > u_tol) return;
+    }
+    const double x_scale = x.lpNorm<Eigen::Infinity>();
+    for (const Constraint& con : constraints_) {
+      const double v = con.normal.dot(x);
+      const double rounding = con.normal.lpNorm<1>() * x_scale;  // of the product a'x
+      if (v < con.lo - tol * std::max({1.0, std::abs(con.lo), rounding})) return;
+      if (v > con.hi + tol * std::max({1.0, std::abs(con.hi), rounding})) return;
+    }
+    answer_.feasible = true;
+    answer_.x = x;
+  }
+
+  const QpProblem& p_;
+  int n_;
+  std::vector<Constraint> constraints_;
+  std::vector<Active> active_;
+  OracleAnswer answer_;
+};
+
+TEST(QpSolver, MatchesEnumerationOracle) {
+  std::mt19937 rng(4242);
+  std::uniform_int_distribution<int> pick_n(1, 6);
+  std::uniform_int_distribution<int> pick_m(0, 8);
+  std::uniform_int_distribution<int> pick_cond(0, 4);
+  QpSolver solver(6, 8, untimed());
+  int feasible = 0;
+  int infeasible = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const int n = pick_n(rng);
+    const int m = pick_m(rng);
+    ProblemOptions options;
+    options.log10_condition = pick_cond(rng);
+    options.feasible = trial % 2 == 0;  // random bounds: often infeasible
+    options.free_fraction = 0.1;
+    options.equality_fraction = 0.1;
+    const QpProblem p = random_problem(rng, n, m, options);
+    const OracleAnswer oracle = EnumerationOracle(p).solve();
+    const QpStatus status = solver.solve(p);
+    if (!oracle.feasible) {
+      ++infeasible;
+      EXPECT_EQ(status, QpStatus::kInfeasible)
+          << "trial " << trial << " n " << n << " m " << m << "\nH\n"
+          << p.H() << "\ng " << p.g().transpose() << "\nlb " << p.lb().transpose() << "\nub "
+          << p.ub().transpose() << "\nA\n"
+          << p.A() << "\nlbA " << p.lbA().transpose() << "\nubA " << p.ubA().transpose() << "\nx "
+          << solver.result().x().transpose() << "\nyb "
+          << solver.result().bound_multipliers().transpose() << "\nya "
+          << solver.result().row_multipliers().transpose() << " kkt "
+          << check_kkt(p, solver.result(), 1e-8);
+      continue;
+    }
+    ++feasible;
+    ASSERT_EQ(status, QpStatus::kOptimal) << "trial " << trial;
+    const Eigen::VectorXd x = solver.result().x();
+    EXPECT_LT((x - oracle.x).lpNorm<Eigen::Infinity>(),
+              1e-8 * std::max(1.0, oracle.x.lpNorm<Eigen::Infinity>()))
+        << "trial " << trial;
+    const double f_oracle = objective(p, oracle.x);
+    EXPECT_NEAR(solver.result().objective, f_oracle, 1e-8 * std::max(1.0, std::abs(f_oracle)));
+  }
+  std::printf("enumeration: %d feasible, %d infeasible\n", feasible, infeasible);
+  EXPECT_GT(feasible, 200);
+  EXPECT_GT(infeasible, 50);
+}
+
+// ---- Constructed infeasible and degenerate problems -----------------------------------------
+
+QpProblem identity_problem(int n, int m, double target) {
+  QpProblem p(n, m);
+  p.H().setIdentity();
+  p.g().setConstant(-target);  // unconstrained minimiser x = target
+  p.A().setZero();
+  return p;
+}
+
+TEST(QpSolver, ContradictingRowsAreInfeasible) {
+  QpProblem p = identity_problem(2, 2, 0.0);
+  p.A() << 1.0, 1.0, 1.0, 1.0;
+  p.lbA()[0] = 2.0;
+  p.ubA()[1] = 1.0;
+  QpSolver solver(2, 2, untimed());
+  EXPECT_EQ(solver.solve(p), QpStatus::kInfeasible);
+  // Two equalities on the same row with different values.
+  p.lbA() << 1.0, 2.0;
+  p.ubA() << 1.0, 2.0;
+  EXPECT_EQ(solver.solve(p), QpStatus::kInfeasible);
+  // Three half-planes with empty intersection.
+  QpProblem t = identity_problem(2, 3, 0.0);
+  t.A() << 1.0, 0.0, 0.0, 1.0, -1.0, -1.0;
+  t.lbA() << 1.0, 1.0, -1.5;
+  QpSolver solver3(2, 3, untimed());
+  EXPECT_EQ(solver3.solve(t), QpStatus::kInfeasible);
+}
+
+TEST(QpSolver, BoundsAgainstRowsAreInfeasible) {
+  QpProblem p = identity_problem(3, 1, 0.5);
+  p.lb().setZero();
+  p.ub().setOnes();
+  p.A() << 1.0, 1.0, 1.0;
+  p.lbA()[0] = 3.5;
+  QpSolver solver(3, 1, untimed());
+  EXPECT_EQ(solver.solve(p), QpStatus::kInfeasible);
+  p.lbA()[0] = 3.0;  // exactly the corner: feasible
+  ASSERT_EQ(solver.solve(p), QpStatus::kOptimal);
+  EXPECT_NEAR(solver.result().x()[0], 1.0, 1e-12);
+  EXPECT_TRUE(check_kkt(p, solver.result(), 1e-10));
+  // A zero row whose bounds exclude 0.
+  p.A().setZero();
+  p.lbA()[0] = 1.0;
+  EXPECT_EQ(solver.solve(p), QpStatus::kInfeasible);
+}
+
+TEST(QpSolver, InvalidInputIsRejected) {
+  QpProblem p = identity_problem(2, 1, 0.0);
+  QpSolver solver(2, 1, untimed());
+  p.lb()[0] = 1.0;
+  p.ub()[0] = 0.0;
+  EXPECT_EQ(solver.solve(p), QpStatus::kInvalidInput);
+  p.lb()[0] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(solver.solve(p), QpStatus::kInvalidInput);
+  p.lb()[0] = -kInf;
+  p.lbA()[0] = 2.0;
+  p.ubA()[0] = 1.0;
+  EXPECT_EQ(solver.solve(p), QpStatus::kInvalidInput);
+  p.lbA()[0] = -kInf;
+  p.H()(1, 1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(solver.solve(p), QpStatus::kInvalidInput);
+  p.H()(1, 1) = -1.0;  // not positive definite
+  EXPECT_EQ(solver.solve(p), QpStatus::kNumericalFailure);
+  QpProblem big = identity_problem(3, 1, 0.0);
+  EXPECT_EQ(solver.solve(big), QpStatus::kInvalidInput);  // beyond capacity
+}
+
+TEST(QpSolver, DegenerateProblemsDoNotCycle) {
+  QpSolver solver(4, 40, untimed());
+  // 20 rows through the point (1, 1), all active or weakly active at the optimum.
+  {
+    QpProblem p = identity_problem(2, 20, 3.0);
+    for (int i = 0; i < 20; ++i) {
+      const double angle = 0.05 * i;
+      p.A()(i, 0) = std::cos(angle);
+      p.A()(i, 1) = std::sin(angle);
+      p.ubA()[i] = std::cos(angle) + std::sin(angle);
+    }
+    ASSERT_EQ(solver.solve(p), QpStatus::kOptimal);
+    EXPECT_NEAR(solver.result().x()[0], 1.0, 1e-10);
+    EXPECT_NEAR(solver.result().x()[1], 1.0, 1e-10);
+    EXPECT_LT(solver.result().nwsr, 40);
+    EXPECT_TRUE(check_kkt(p, solver.result(), 1e-9));
+  }
+  // Duplicate rows, a row duplicating a bound, fixed variables, consistent redundant equalities.
+  {
+    QpProblem p = identity_problem(4, 6, 2.0);
+    p.A().row(0) << 1.0, 1.0, 0.0, 0.0;
+    p.A().row(1) << 1.0, 1.0, 0.0, 0.0;
+    p.A().row(2) << 1.0, 0.0, 0.0, 0.0;
+    p.A().row(3) << 0.0, 0.0, 1.0, 1.0;
+    p.A().row(4) << 0.0, 0.0, 2.0, 2.0;
+    p.A().row(5) << 0.0, 0.0, 1.0, 0.0;
+    p.ubA()[0] = p.ubA()[1] = 1.0;  // x0 + x1 <= 1, twice
+    p.ub()[0] = 0.25;
+    p.ubA()[2] = 0.25;               // x0 <= 0.25 as bound and as row
+    p.lbA()[3] = p.ubA()[3] = 1.0;   // x2 + x3 = 1
+    p.lbA()[4] = p.ubA()[4] = 2.0;   // the same equality, scaled
+    p.lb()[2] = p.ub()[2] = 0.25;    // x2 fixed
+    p.lbA()[5] = p.ubA()[5] = 0.25;  // and fixed again by a row
+    ASSERT_EQ(solver.solve(p), QpStatus::kOptimal);
+    const auto x = solver.result().x();
+    EXPECT_NEAR(x[0], 0.25, 1e-12);
+    EXPECT_NEAR(x[1], 0.75, 1e-12);
+    EXPECT_NEAR(x[2], 0.25, 1e-12);
+    EXPECT_NEAR(x[3], 0.75, 1e-12);
+    EXPECT_TRUE(check_kkt(p, solver.result(), 1e-9));
+    EXPECT_LT(solver.result().nwsr, 20);
+  }
+  // Nearly parallel rows (1e-9 apart), both binding near the optimum.
+  {
+    QpProblem p = identity_problem(2, 2, 3.0);
+    p.A() << 1.0, 1.0, 1.0, 1.0 + 1e-9;
+    p.ubA() << 2.0, 2.0;
+    ASSERT_EQ(solver.solve(p), QpStatus::kOptimal);
+    EXPECT_NEAR(solver.result().x()[0] + solver.result().x()[1], 2.0, 1e-8);
+    EXPECT_TRUE(check_kkt(p, solver.result(), 1e-8));
+  }
+  // Random degenerate problems: many duplicated rows and equalities through one point.
+  std::mt19937 rng(99);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  QpSolver big(20, 80, untimed());
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 2 + trial % 15;
+    const int m = 4 * n;
+    QpProblem p = random_problem(rng, n, m, ProblemOptions{});
+    Eigen::VectorXd x0(n);
+    for (int i = 0; i < n; ++i) x0[i] = normal(rng);
+    for (int r = 0; r < m; ++r) {
+      if (r % 3 == 1) p.A().row(r) = p.A().row(r - 1);  // duplicates
+      const double v = p.A().row(r).dot(x0);
+      p.lbA()[r] = r % 5 == 0 ? v : -kInf;  // equalities through x0 (consistent, redundant)
+      p.ubA()[r] = v;                       // every row passes through x0
+    }
+    for (int i = 0; i < n; ++i) {
+      p.lb()[i] = i % 4 == 0 ? x0[i] : -kInf;
+      p.ub()[i] = i % 4 == 0 ? x0[i] : kInf;
+    }
+    ASSERT_EQ(big.solve(p), QpStatus::kOptimal)
+        << "trial " << trial << " nwsr " << big.result().nwsr << " time "
+        << big.result().solve_time;
+    EXPECT_TRUE(check_kkt(p, big.result(), 1e-8)) << "trial " << trial;
+    EXPECT_LT(big.result().nwsr, 10 * (n + m)) << "trial " << trial;
+  }
+}
+
+TEST(QpSolver, IterationAndTimeCapsAreReported) {
+  std::mt19937 rng(5);
+  ProblemOptions options;
+  options.free_fraction = 0.0;
+  const QpProblem p = random_problem(rng, 10, 30, options);
+  QpSolver reference(10, 30, untimed());
+  ASSERT_EQ(reference.solve(p), QpStatus::kOptimal);
+  ASSERT_GT(reference.result().nwsr, 1);
+  QpSettings settings = untimed();
+  settings.max_iterations = 1;
+  QpSolver capped(10, 30, settings);
+  EXPECT_EQ(capped.solve(p), QpStatus::kIterationLimit);
+  EXPECT_TRUE(capped.result().iteration_limit_hit);
+  EXPECT_FALSE(capped.result().time_limit_hit);
+  EXPECT_LE(capped.result().nwsr, 1);
+  settings.max_iterations = 1000;
+  settings.max_time = 0.0;
+  QpSolver timed(10, 30, settings);
+  EXPECT_EQ(timed.solve(p), QpStatus::kTimeLimit);
+  EXPECT_TRUE(timed.result().time_limit_hit);
+  EXPECT_FALSE(timed.result().iteration_limit_hit);
+  EXPECT_STREQ(to_string(timed.result().status), "time limit");
+}
+
+// ---- Warm start on a drifting sequence -------------------------------------------------------
+
+// Two 7-dof arms: H = J'J + lambda I with J block diagonal 2 x (6x7), unit-ish rows.
+class DriftingSequence {
+ public:
+  DriftingSequence(int n, int m, unsigned seed)
+      : rng_(seed), p_(n, m), jac_(Eigen::MatrixXd::Zero(12, n)) {
+    for (int arm = 0; arm < 2; ++arm) {
+      for (int i = 0; i < 6; ++i) {
+        for (int j = 0; j < n / 2; ++j) jac_(6 * arm + i, arm * (n / 2) + j) = normal_(rng_);
+      }
+    }
+    for (int i = 0; i < n; ++i) p_.g()[i] = normal_(rng_);
+    for (int r = 0; r < m; ++r) {
+      for (int j = 0; j < n; ++j) p_.A()(r, j) = normal_(rng_);
+      p_.A().row(r).normalize();
+    }
+    p_.lb().setConstant(-0.5);
+    p_.ub().setConstant(0.5);
+    update_h();
+    // Rows pass near a point well inside the box, so the sequence stays feasible.
+    const Eigen::VectorXd x_free = -p_.H().llt().solve(p_.g());
+    const Eigen::VectorXd x_inside = 0.5 * x_free.cwiseMax(-0.5).cwiseMin(0.5);
+    for (int r = 0; r < m; ++r) {
+      p_.lbA()[r] = -kInf;
+      p_.ubA()[r] = p_.A().row(r).dot(x_inside) + 0.05 + 0.2 * std::abs(normal_(rng_));
+    }
+  }
+
+  const QpProblem& problem() const { return p_; }
+
+  void step(double size) {
+    jac_ += size * Eigen::MatrixXd::NullaryExpr(jac_.rows(), jac_.cols(), [&] {
+                     return normal_(rng_);
+                   }).cwiseProduct((jac_.array() != 0.0).cast<double>().matrix());
+    update_h();
+    for (int i = 0; i < p_.n(); ++i) p_.g()[i] += size * normal_(rng_);
+    for (int r = 0; r < p_.m(); ++r) {
+      for (int j = 0; j < p_.n(); ++j) p_.A()(r, j) += size * normal_(rng_);
+      p_.ubA()[r] += size * normal_(rng_);
+    }
+  }
+
+ private:
+  void update_h() {
+    p_.H() = jac_.transpose() * jac_ + 1e-3 * Eigen::MatrixXd::Identity(p_.n(), p_.n());
+  }
+
+  std::mt19937 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  QpProblem p_;
+  Eigen::MatrixXd jac_;
+};
+
+TEST(QpSolver, WarmStartGivesColdAnswersWithFewerChanges) {
+  DriftingSequence sequence(14, 30, 11);
+  QpSolver cold(14, 30, untimed(false));
+  QpSolver warm(14, 30, untimed());
+  long cold_total = 0;
+  long warm_total = 0;
+  int active_total = 0;
+  for (int step = 0; step < 1000; ++step) {
+    sequence.step(1e-3);
+    const QpProblem& p = sequence.problem();
+    ASSERT_EQ(cold.solve(p), QpStatus::kOptimal) << "step " << step;
+    ASSERT_EQ(warm.solve(p), QpStatus::kOptimal) << "step " << step;
+    EXPECT_EQ(warm.result().warm_started, step > 0);
+    const Eigen::VectorXd xc = cold.result().x();
+    const Eigen::VectorXd xw = warm.result().x();
+    ASSERT_LT((xc - xw).lpNorm<Eigen::Infinity>(),
+              1e-8 * std::max(1.0, xc.lpNorm<Eigen::Infinity>()))
+        << "step " << step;
+    EXPECT_TRUE(check_kkt(p, warm.result(), 1e-8)) << "step " << step;
+    cold_total += cold.result().nwsr;
+    warm_total += warm.result().nwsr;
+    active_total += cold.result().nac;
+  }
+  std::printf("nwsr over 1000 steps: cold %ld, warm %ld (mean active %.1f)\n", cold_total,
+              warm_total, active_total / 1000.0);
+  EXPECT_GT(active_total, 2000);  // a handful active: the comparison means something
+  EXPECT_LT(static_cast<double>(warm_total), 0.3 * static_cast<double>(cold_total));
+  // After reset_warm_start() the solve is cold again.
+  warm.reset_warm_start();
+  ASSERT_EQ(warm.solve(sequence.problem()), QpStatus::kOptimal);
+  EXPECT_FALSE(warm.result().warm_started);
+}
+
+// ---- No heap allocation in solve() -----------------------------------------------------------
+
+TEST(QpSolver, SolveDoesNotAllocate) {
+  // Positive control: the counter sees operator new and Eigen's malloc.
+  g_allocations = 0;
+  g_counting = true;
+  {
+    std::vector<int> v(100);
+    Eigen::VectorXd e(100);
+    v[0] = 1;
+    e[0] = 1.0;
+    EXPECT_EQ(v[0] + static_cast<int>(e[0]), 2);
+  }
+  g_counting = false;
+  EXPECT_GE(g_allocations.load(), 2);
+
+  DriftingSequence sequence(28, 80, 3);
+  QpSolver solver(64, 512, untimed());
+  QpProblem infeasible = identity_problem(2, 2, 0.0);
+  infeasible.A() << 1.0, 1.0, 1.0, 1.0;
+  infeasible.lbA()[0] = 2.0;
+  infeasible.ubA()[1] = 1.0;
+  QpProblem invalid = identity_problem(2, 0, 0.0);
+  invalid.lb()[0] = 1.0;
+  invalid.ub()[0] = 0.0;
+  g_allocations = 0;
+  g_counting = true;
+  int optimal = 0;
+  for (int step = 0; step < 50; ++step) {
+    if (step % 10 == 0) solver.reset_warm_start();
+    optimal += solver.solve(sequence.problem()) == QpStatus::kOptimal ? 1 : 0;
+    solver.solve(infeasible);
+    solver.solve(invalid);
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(optimal, 50);
 }
 
 }  // namespace
