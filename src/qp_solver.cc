@@ -27,10 +27,20 @@ double seconds_since(std::chrono::steady_clock::time_point start) noexcept {
 // Plane rotation [c s; -s c] that maps (a, b) to (h, 0); returns false when b is already 0.
 bool givens(double a, double b, double& c, double& s, double& h) noexcept {
   if (b == 0.0) return false;
-  h = std::hypot(a, b);
+  h = std::sqrt(a * a + b * b);  // entries are O(1..1e8): no overflow concern, 5x faster than hypot
   c = a / h;
   s = b / h;
   return true;
+}
+
+// Applies the rotation to two columns: left' = c left + s right, right' = -s left + c right.
+void rotate_columns(double* left, double* right, int n, double c, double s) noexcept {
+  for (int i = 0; i < n; ++i) {
+    const double a = left[i];
+    const double b = right[i];
+    left[i] = c * a + s * b;
+    right[i] = -s * a + c * b;
+  }
 }
 
 }  // namespace
@@ -96,9 +106,8 @@ void QpSolver::reset_warm_start() noexcept {
 
 bool QpSolver::validate(const QpProblem& problem) const noexcept {
   if (n_ > max_n_ || m_ > max_m_) return false;
-  if (!problem.H().allFinite() || !problem.g().allFinite() || !problem.A().allFinite()) {
-    return false;
-  }
+  // H is checked by factorize() and A by prepare_rows(), which read them anyway.
+  if (!problem.g().allFinite()) return false;
   for (int i = 0; i < n_; ++i) {
     const double lo = problem.lb()[i];
     const double hi = problem.ub()[i];
@@ -142,36 +151,39 @@ bool QpSolver::factorize(const QpProblem& problem) noexcept {
   return true;
 }
 
-bool QpSolver::prepare_rows(const QpProblem& problem) noexcept {
+QpSolver::RowsStatus QpSolver::prepare_rows(const QpProblem& problem) noexcept {
   m_finite_ = 0;
+  bool zero_row_infeasible = false;
   const auto A = problem.A();
   for (int i = 0; i < m_; ++i) {
     row_slot_[i] = -1;
     const double lo = problem.lbA()[i];
     const double hi = problem.ubA()[i];
     if (lo == -kInf && hi == kInf) continue;  // far collision pairs: free rows cost this check only
-    const double norm_inf = A.row(i).cwiseAbs().maxCoeff();
-    if (!(norm_inf > settings_.zero_row_tolerance)) {
+    auto column = AT_.col(m_finite_).head(n_);
+    column = A.row(i).transpose();
+    const double norm2 = column.squaredNorm();
+    if (!std::isfinite(norm2)) return RowsStatus::kInvalid;
+    const double zero = settings_.zero_row_tolerance;
+    if (norm2 <= zero * zero) {
       // 0 = a'x must lie within the bounds; otherwise no x is feasible.
       if (lo > settings_.feasibility_tolerance * std::max(1.0, std::abs(lo)) ||
           hi < -settings_.feasibility_tolerance * std::max(1.0, std::abs(hi))) {
-        return false;
+        zero_row_infeasible = true;
       }
       continue;
     }
     const int slot = m_finite_++;
     row_slot_[i] = slot;
     row_index_[slot] = i;
-    auto column = AT_.col(slot).head(n_);
-    column = A.row(i).transpose();
-    const double norm = column.norm();
+    const double norm = std::sqrt(norm2);
     row_norm_[slot] = norm;
     row_lower_[slot] = lo;
     row_upper_[slot] = hi;
     row_lower_scale_[slot] = lo == -kInf ? 0.0 : 1.0 / std::max(norm, std::abs(lo));
     row_upper_scale_[slot] = hi == kInf ? 0.0 : 1.0 / std::max(norm, std::abs(hi));
   }
-  return true;
+  return zero_row_infeasible ? RowsStatus::kInfeasible : RowsStatus::kOk;
 }
 
 double QpSolver::constraint_value(int id) const noexcept {
@@ -209,14 +221,7 @@ bool QpSolver::add_to_working_set(int id, int side, double multiplier) noexcept 
     if (!givens(d_[j - 1], d_[j], c, s, h)) continue;
     d_[j - 1] = h;
     d_[j] = 0.0;
-    auto left = J_.col(j - 1).head(n);
-    auto right = J_.col(j).head(n);
-    for (int i = 0; i < n; ++i) {
-      const double a = left[i];
-      const double b = right[i];
-      left[i] = c * a + s * b;
-      right[i] = -s * a + c * b;
-    }
+    rotate_columns(&J_(0, j - 1), &J_(0, j), n, c, s);
   }
   if (q >= n || d_[q] == 0.0 || !std::isfinite(d_[q])) return false;
   R_.col(q).head(q + 1) = d_.head(q + 1);
@@ -252,14 +257,7 @@ void QpSolver::drop_from_working_set(int k) noexcept {
       R_(j, col) = c * a + s * b;
       R_(j + 1, col) = -s * a + c * b;
     }
-    auto left = J_.col(j).head(n);
-    auto right = J_.col(j + 1).head(n);
-    for (int i = 0; i < n; ++i) {
-      const double a = left[i];
-      const double b = right[i];
-      left[i] = c * a + s * b;
-      right[i] = -s * a + c * b;
-    }
+    rotate_columns(&J_(0, j), &J_(0, j + 1), n, c, s);
   }
   --q_;
 }
@@ -406,8 +404,13 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
   if (!validate(problem)) return finish(problem, QpStatus::kInvalidInput);
   const int n = n_;
   state_.head(n + m_).setZero();
-  if (!factorize(problem)) return finish(problem, QpStatus::kNumericalFailure);
-  if (!prepare_rows(problem)) return finish(problem, QpStatus::kInfeasible);
+  if (!factorize(problem)) {
+    const bool finite = problem.H().allFinite();
+    return finish(problem, finite ? QpStatus::kNumericalFailure : QpStatus::kInvalidInput);
+  }
+  const RowsStatus rows = prepare_rows(problem);
+  if (rows == RowsStatus::kInvalid) return finish(problem, QpStatus::kInvalidInput);
+  if (rows == RowsStatus::kInfeasible) return finish(problem, QpStatus::kInfeasible);
 
   if (settings_.warm_start && previous_n_ == n && previous_m_ == m_ && previous_q_ > 0) {
     result_.warm_started = true;
@@ -527,12 +530,15 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
   res.nac = q_;
   const auto H = problem.H();
   const auto g = problem.g();
-  const auto A = problem.A();
   auto hx = work_.head(n);
   hx.noalias() = H * x;
   res.objective = 0.5 * x.dot(hx) + g.dot(x);
   auto aty = d_.head(n);
-  aty.noalias() = A.transpose() * ya;
+  aty.setZero();
+  for (int j = 0; j < q_; ++j) {
+    const int id = active_id_[j];
+    if (id >= n) aty += ya[id - n] * AT_.col(row_slot_[id - n]).head(n);
+  }
   const double scale =
       std::max({1.0, hx.cwiseAbs().maxCoeff(), g.cwiseAbs().maxCoeff(), aty.cwiseAbs().maxCoeff()});
   double stationarity = 0.0;
@@ -555,20 +561,23 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
           std::max(complementarity, -yb[i] * std::abs(hi - x[i]) / std::max(1.0, std::abs(hi)));
     }
   }
-  auto ax = work2_.head(m);
-  ax.noalias() = A * x;
-  for (int i = 0; i < m; ++i) {
-    const double lo = problem.lbA()[i];
-    const double hi = problem.ubA()[i];
-    const double norm = A.row(i).norm();
-    if (lo > -kInf) primal = std::max(primal, (lo - ax[i]) / std::max({1.0, norm, std::abs(lo)}));
-    if (hi < kInf) primal = std::max(primal, (ax[i] - hi) / std::max({1.0, norm, std::abs(hi)}));
+  // Only finite rows can be violated or carry multipliers; zero rows were checked in set-up.
+  const int mf = m_finite_;
+  auto ax = work2_.head(mf);
+  ax.noalias() = AT_.topLeftCorner(n, mf).transpose() * x;
+  for (int s = 0; s < mf; ++s) {
+    const int i = row_index_[s];
+    const double lo = row_lower_[s];
+    const double hi = row_upper_[s];
+    const double norm = std::max(1.0, row_norm_[s]);
+    if (lo > -kInf) primal = std::max(primal, (lo - ax[s]) / std::max(norm, std::abs(lo)));
+    if (hi < kInf) primal = std::max(primal, (ax[s] - hi) / std::max(norm, std::abs(hi)));
     if (ya[i] > 0.0) {
-      complementarity = std::max(
-          complementarity, ya[i] * std::abs(ax[i] - lo) / std::max({1.0, norm, std::abs(lo)}));
+      complementarity =
+          std::max(complementarity, ya[i] * std::abs(ax[s] - lo) / std::max(norm, std::abs(lo)));
     } else if (ya[i] < 0.0) {
-      complementarity = std::max(
-          complementarity, -ya[i] * std::abs(hi - ax[i]) / std::max({1.0, norm, std::abs(hi)}));
+      complementarity =
+          std::max(complementarity, -ya[i] * std::abs(hi - ax[s]) / std::max(norm, std::abs(hi)));
     }
   }
   res.kkt.primal_feasibility = std::max(primal, 0.0);

@@ -100,9 +100,10 @@ class QpSolver {
   // Constraint ids: 0..n-1 are bounds, n..n+m-1 rows. Sides: +1 lower (a'x >= lb), -1 upper.
   bool validate(const QpProblem& problem) const noexcept;
   bool factorize(const QpProblem& problem) noexcept;
-  bool prepare_rows(const QpProblem& problem) noexcept;  // false: a zero row is infeasible
-  void compute_d(int id, int side) noexcept;             // d = J' n_p
-  double constraint_value(int id) const noexcept;        // x_i or a_i'x at the current x
+  enum class RowsStatus : std::uint8_t { kOk, kInfeasible, kInvalid };
+  RowsStatus prepare_rows(const QpProblem& problem) noexcept;  // compacts the finite rows
+  void compute_d(int id, int side) noexcept;                   // d = J' n_p
+  double constraint_value(int id) const noexcept;              // x_i or a_i'x at the current x
   double constraint_bound(const QpProblem& problem, int id, int side) const noexcept;
   bool is_equality(const QpProblem& problem, int id) const noexcept;
   void flip_side(int j) noexcept;  // equality in the working set: use its other side
