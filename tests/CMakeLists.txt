@@ -31,3 +31,4 @@ foreach(test_source ${IKINQP_COMMON_TESTS})
 endforeach()
 
 add_subdirectory(process)
+add_subdirectory(sim)

@@ -1,0 +1,26 @@
+// MJCF text for a scenario, generated from the same URDFs, collision files and scenario the daemon
+// reads: nothing about the robots is written by hand.
+#pragma once
+
+#include <string>
+
+#include "ikinqp_common/scenario.h"
+
+namespace ikinqp::sim {
+
+struct MjcfOptions {
+  // The plant: scenario mismatch (mass scale, friction, damping), environment, obstacle pool and
+  // contacts. Off gives the controller's nominal model: arms only, nominal inertias, no contacts.
+  bool plant = true;
+  int obstacle_slots = 16;  // mocap bodies for runtime obstacles (plant only)
+};
+
+// Names inside the generated model. Arm bodies and joints are "<arm>/<urdf name>"; arm geoms
+// "<arm>/<link>/<index>"; environment geoms "world/<name>"; obstacle slots "obstacle_slot/<i>".
+std::string arm_item_name(const std::string& arm, const std::string& urdf_name);
+std::string obstacle_slot_name(int slot);
+
+// Throws SetupError naming the arm and URDF element it cannot model.
+std::string build_mjcf(const config::Scenario& scenario, const MjcfOptions& options);
+
+}  // namespace ikinqp::sim

@@ -1,0 +1,145 @@
+#include "simulator.h"
+
+#include <cmath>
+
+#include "mjcf_builder.h"
+#include "setup_error.h"
+
+namespace ikinqp::sim {
+namespace {
+
+std::vector<std::string> arm_names(const config::Scenario& sc) {
+  std::vector<std::string> names;
+  for (const config::ArmConfig& a : sc.arms) names.push_back(a.name);
+  return names;
+}
+
+bool all_finite(const std::vector<double>& v) {
+  for (double x : v) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Simulator::Simulator(const config::Scenario& scenario, int obstacle_slots) : scenario_(scenario) {
+  if (!(scenario_.sim.physics_rate > 0.0)) {
+    throw SetupError(scenario_.path + ": sim.physics_rate must be > 0");
+  }
+  MjcfOptions plant;
+  plant.obstacle_slots = obstacle_slots;
+  mjcf_ = build_mjcf(scenario_, plant);
+  plant_ = compile_mjcf(mjcf_, scenario_.path + " (sim plant model)");
+  MjcfOptions nominal;
+  nominal.plant = false;
+  ModelPtr nominal_model =
+      compile_mjcf(build_mjcf(scenario_, nominal), scenario_.path + " (controller model)");
+  if (nominal_model->nv != plant_->nv || plant_->nq != plant_->nv) {
+    throw SetupError(scenario_.path + ": plant and controller models differ in their joints");
+  }
+  data_ = make_data(*plant_);
+  layouts_ = arm_layouts(*plant_, scenario_);
+
+  const int nv = plant_->nv;
+  std::vector<double> effort(nv);
+  q_ref_.assign(nv, 0.0);
+  qd_ref_.assign(nv, 0.0);
+  qdd_ref_.assign(nv, 0.0);
+  tau_.assign(nv, 0.0);
+  for (std::size_t k = 0; k < layouts_.size(); ++k) {
+    const ArmLayout& l = layouts_[k];
+    const std::vector<double>& q0 = scenario_.arms[k].q_init;
+    for (int j = 0; j < l.dofs(); ++j) {
+      effort[l.dof[j]] = l.effort[j];
+      const double q = q0.empty() ? 0.0 : q0[j];
+      data_->qpos[l.qpos[j]] = q;
+      q_ref_[l.dof[j]] = q;
+    }
+  }
+  control_ = std::make_unique<ComputedTorque>(
+      std::move(nominal_model),
+      ComputedTorqueGains{scenario_.sim.bandwidth, scenario_.sim.damping_ratio}, std::move(effort));
+  obstacles_ = std::make_unique<ObstaclePool>(plant_.get(), data_.get(), arm_names(scenario_));
+  contacts_ = std::make_unique<ContactMonitor>(*plant_, arm_names(scenario_));
+
+  for (const ArmLayout& l : layouts_) state_.arms.push_back({l.name, {}, {}, {}});
+  // Positions, velocities and collisions of the initial state; step() finishes each step so.
+  mj_step1(plant_.get(), data_.get());
+  update_state();
+}
+
+Simulator::~Simulator() = default;
+
+double Simulator::timestep() const {
+  return plant_->opt.timestep;
+}
+
+std::string Simulator::apply(const Command& command) {
+  for (const ArmReference& r : command.arms) {
+    if (r.arm < 0 || r.arm >= static_cast<int>(layouts_.size())) {
+      return "unknown arm index " + std::to_string(r.arm);
+    }
+    const ArmLayout& l = layouts_[r.arm];
+    const std::size_t n = static_cast<std::size_t>(l.dofs());
+    if (r.q.size() != n || r.qd.size() != n || r.qdd.size() != n) {
+      return "arm '" + l.name + "': expected " + std::to_string(n) + " joints";
+    }
+    if (!all_finite(r.q) || !all_finite(r.qd) || !all_finite(r.qdd)) {
+      return "arm '" + l.name + "': non-finite reference";
+    }
+  }
+  for (const ArmReference& r : command.arms) {
+    const ArmLayout& l = layouts_[r.arm];
+    for (int j = 0; j < l.dofs(); ++j) {
+      q_ref_[l.dof[j]] = r.q[j];
+      qd_ref_[l.dof[j]] = r.qd[j];
+      qdd_ref_[l.dof[j]] = r.qdd[j];
+    }
+  }
+  last_command_time_ = data_->time;
+  state_.command_cycle = command.cycle;
+  state_.holding = false;
+  return {};
+}
+
+void Simulator::step() {
+  mjModel* m = plant_.get();
+  mjData* d = data_.get();
+  if (!state_.holding && d->time - last_command_time_ >= scenario_.sim.command_timeout) {
+    // Stale command: stay at the last reference (collision-checked by the daemon), at rest.
+    state_.holding = true;
+    std::fill(qd_ref_.begin(), qd_ref_.end(), 0.0);
+    std::fill(qdd_ref_.begin(), qdd_ref_.end(), 0.0);
+  }
+  control_->compute(d->qpos, d->qvel, q_ref_, qd_ref_, qdd_ref_, tau_);
+  for (const ArmLayout& l : layouts_) {
+    for (int j = 0; j < l.dofs(); ++j) d->ctrl[l.actuator[j]] = tau_[l.dof[j]];
+  }
+  mj_step2(m, d);
+  obstacles_->advance(m->opt.timestep);
+  mj_step1(m, d);
+  ++state_.step;
+  update_state();
+  if (!state_.contacts.empty()) ++state_.contact_steps;
+}
+
+void Simulator::update_state() {
+  const mjData* d = data_.get();
+  state_.time = d->time;
+  for (std::size_t k = 0; k < layouts_.size(); ++k) {
+    const ArmLayout& l = layouts_[k];
+    ArmState& s = state_.arms[k];
+    s.q.resize(l.dofs());
+    s.qd.resize(l.dofs());
+    s.tau.resize(l.dofs());
+    for (int j = 0; j < l.dofs(); ++j) {
+      s.q[j] = d->qpos[l.qpos[j]];
+      s.qd[j] = d->qvel[l.dof[j]];
+      s.tau[j] = tau_[l.dof[j]];
+    }
+  }
+  contacts_->scan(*d, *obstacles_, state_.contacts);
+}
+
+}  // namespace ikinqp::sim

@@ -1,0 +1,188 @@
+// Computed-torque tracking on the mismatched plant of the shipped scenarios.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "sim_test_util.h"
+
+namespace ikinqp::sim {
+namespace {
+
+using testing::hold_command;
+using testing::scenario;
+
+std::vector<std::vector<double>> initial_q(const config::Scenario& sc) {
+  std::vector<std::vector<double>> q;
+  for (const config::ArmConfig& a : sc.arms) q.push_back(a.q_init);
+  return q;
+}
+
+// Worst joint error [rad] holding q_init for 5 s of sim time.
+double hold_error(const config::Scenario& sc) {
+  Simulator sim(sc);
+  const std::vector<std::vector<double>> q0 = initial_q(sc);
+  double worst = 0.0;
+  const int steps = static_cast<int>(std::lround(5.0 / sim.timestep()));
+  for (int i = 0; i < steps; ++i) {
+    EXPECT_EQ(sim.apply(hold_command(sim, q0, i)), "");
+    sim.step();
+    for (std::size_t k = 0; k < q0.size(); ++k) {
+      for (std::size_t j = 0; j < q0[k].size(); ++j) {
+        worst = std::max(worst, std::abs(sim.state().arms[k].q[j] - q0[k][j]));
+      }
+    }
+  }
+  EXPECT_FALSE(sim.state().holding);
+  EXPECT_EQ(sim.state().command_cycle, steps - 1);
+  EXPECT_NEAR(sim.state().time, 5.0, 1e-9);
+  std::printf(
+      "[ hold %s ] bandwidth %.0f rad/s, mass scale %.2f, friction %.2f N m, damping "
+      "%.2f N m s/rad: worst joint error over 5 s %.4f mrad\n",
+      sc.name.c_str(), sc.sim.bandwidth, sc.sim.mass_scale, sc.sim.joint_friction,
+      sc.sim.joint_damping, 1e3 * worst);
+  return worst;
+}
+
+class Hold : public ::testing::TestWithParam<const char*> {};
+
+// The shipped mismatch (5 % heavier plant than the controller's model) leaves a steady error
+// e = M^-1 (g_plant - g_nominal) / bandwidth^2: at the default 30 rad/s that is 0.89 mrad on
+// joint 4 at home, so 0.5 mrad needs a bandwidth of at least 40 rad/s. Both are pinned here.
+TEST_P(Hold, AtDefaultBandwidthErrorIsTheMismatchSag) {
+  const config::Scenario sc = scenario(GetParam());
+  ASSERT_DOUBLE_EQ(sc.sim.bandwidth, 30.0);
+  EXPECT_LT(hold_error(sc), 1.0e-3);
+}
+
+TEST_P(Hold, WithinHalfMilliradianAgainstGravityFor5sAtBandwidth50) {
+  config::Scenario sc = scenario(GetParam());
+  sc.sim.bandwidth = 50.0;
+  EXPECT_LT(hold_error(sc), 0.5e-3);
+}
+
+TEST(Hold, ExactWithoutMismatch) {
+  config::Scenario sc = scenario("scenario3_two_arms");
+  sc.sim.mass_scale = 1.0;
+  EXPECT_LT(hold_error(sc), 1e-6);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, Hold,
+                         ::testing::Values("scenario1_floor", "scenario2_sphere",
+                                           "scenario3_two_arms"));
+
+// q_init + 0.3 rad (1 - cos(2 pi 0.5 Hz t)) on every joint, with analytic velocity and
+// acceleration, starting at rest; the error is against the reference at the state's time.
+// Returns the paper's measure averaged over joints: |mean| + std of the error [rad].
+double track_error(const config::Scenario& sc, double* joints_1_to_4) {
+  Simulator sim(sc);
+  const std::vector<double>& q0 = sc.arms[0].q_init;
+  const double amplitude = 0.3, w = 2.0 * std::numbers::pi * 0.5;
+  const int steps = static_cast<int>(std::lround(10.0 / sim.timestep()));
+  const std::size_t n = q0.size();
+  std::vector<double> sum(n, 0.0), sum2(n, 0.0);
+  double worst = 0.0, peak_tau = 0.0;
+  for (int i = 0; i < steps; ++i) {
+    const double tc = i * sim.timestep();  // the command holds over this step
+    Command c;
+    c.cycle = i;
+    ArmReference r{0, std::vector<double>(n), std::vector<double>(n), std::vector<double>(n)};
+    for (std::size_t j = 0; j < n; ++j) {
+      r.q[j] = q0[j] + amplitude * (1.0 - std::cos(w * tc));
+      r.qd[j] = amplitude * w * std::sin(w * tc);
+      r.qdd[j] = amplitude * w * w * std::cos(w * tc);
+    }
+    c.arms.push_back(r);
+    EXPECT_EQ(sim.apply(c), "");
+    sim.step();
+    const double t = sim.state().time;
+    for (std::size_t j = 0; j < n; ++j) {
+      const double e = sim.state().arms[0].q[j] - (q0[j] + amplitude * (1.0 - std::cos(w * t)));
+      sum[j] += e;
+      sum2[j] += e * e;
+      worst = std::max(worst, std::abs(e));
+      peak_tau = std::max(peak_tau, std::abs(sim.state().arms[0].tau[j]));
+    }
+  }
+  double metric = 0.0, first = 0.0;
+  std::printf(
+      "[ track ] bandwidth %.0f rad/s, 0.3 rad 0.5 Hz (1 - cos) on every joint for 10 s; |mean| + "
+      "std per joint [mrad]:",
+      sc.sim.bandwidth);
+  for (std::size_t j = 0; j < n; ++j) {
+    const double mean = sum[j] / steps;
+    const double sd = std::sqrt(std::max(0.0, sum2[j] / steps - mean * mean));
+    std::printf(" %.3f", 1e3 * (std::abs(mean) + sd));
+    metric += (std::abs(mean) + sd) / static_cast<double>(n);
+    if (j < 4) first += (std::abs(mean) + sd) / 4.0;
+  }
+  std::printf(
+      "\n[ track ] mean over joints %.3f mrad (joints 1-4: %.3f), worst %.3f mrad, peak "
+      "|tau| %.2f N m\n",
+      1e3 * metric, 1e3 * first, 1e3 * worst, peak_tau);
+  *joints_1_to_4 = first;
+  return metric;
+}
+
+// The wrist joints carry little inertia, so the mass-scaled PD (gain M Kp) is soft there and
+// the 0.05 N m friction of the shipped mismatch dominates their error.
+TEST(Track, SinusoidOnEveryJoint) {
+  double big = 0.0;
+  const double all = track_error(scenario("scenario1_floor"), &big);
+  EXPECT_LT(big, 5e-3);
+  EXPECT_LT(all, 40e-3);
+}
+
+TEST(Track, SinusoidAtBandwidth50) {
+  config::Scenario sc = scenario("scenario1_floor");
+  sc.sim.bandwidth = 50.0;
+  double big = 0.0;
+  const double all = track_error(sc, &big);
+  EXPECT_LT(big, 2e-3);
+  EXPECT_LT(all, 15e-3);
+}
+
+TEST(Track, NearlyExactWithoutMismatch) {
+  config::Scenario sc = scenario("scenario1_floor");
+  sc.sim.mass_scale = 1.0;
+  sc.sim.joint_friction = 0.0;
+  sc.sim.joint_damping = 0.0;
+  double big = 0.0;
+  EXPECT_LT(track_error(sc, &big), 0.5e-3);
+}
+
+TEST(Hold, StaleCommandHoldsTheLastReference) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  Simulator sim(sc);
+  std::vector<std::vector<double>> q = initial_q(sc);
+  q[0][0] += 0.05;
+  ASSERT_EQ(sim.apply(hold_command(sim, q, 7)), "");
+  const int timeout_steps = static_cast<int>(std::lround(sc.sim.command_timeout / sim.timestep()));
+  for (int i = 0; i < timeout_steps - 1; ++i) sim.step();
+  EXPECT_FALSE(sim.state().holding);
+  for (int i = 0; i < 2000; ++i) sim.step();
+  EXPECT_TRUE(sim.state().holding);
+  EXPECT_EQ(sim.state().command_cycle, 7);
+  EXPECT_NEAR(sim.state().arms[0].q[0], q[0][0], 0.5e-3);
+  EXPECT_NEAR(sim.state().arms[0].qd[0], 0.0, 1e-3);
+  ASSERT_EQ(sim.apply(hold_command(sim, q, 8)), "");
+  EXPECT_FALSE(sim.state().holding);
+}
+
+TEST(Command, RefusesBadInput) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  Simulator sim(sc);
+  Command c = hold_command(sim, initial_q(sc), 1);
+  c.arms[0].q.pop_back();
+  EXPECT_NE(sim.apply(c), "");
+  c = hold_command(sim, initial_q(sc), 1);
+  c.arms[0].qd[2] = std::nan("");
+  EXPECT_NE(sim.apply(c), "");
+  c.arms[0].arm = 3;
+  EXPECT_NE(sim.apply(c), "");
+  EXPECT_EQ(sim.state().command_cycle, -1);
+}
+
+}  // namespace
+}  // namespace ikinqp::sim
