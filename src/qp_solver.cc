@@ -124,29 +124,41 @@ bool QpSolver::validate(const QpProblem& problem) const noexcept {
 
 bool QpSolver::factorize(const QpProblem& problem) noexcept {
   const int n = n_;
-  // Right-looking Cholesky on the lower triangle, column by column (contiguous in memory).
+  const auto H = problem.H();
+  const Eigen::Index ld = L_.outerStride();
+  double* L = L_.data();
+  // Right-looking Cholesky on the lower triangle; every inner loop runs down a contiguous column.
   for (int j = 0; j < n; ++j) {
-    L_.col(j).segment(j, n - j) = problem.H().col(j).segment(j, n - j);
+    for (int i = j; i < n; ++i) L[i + j * ld] = H(i, j);
   }
   for (int j = 0; j < n; ++j) {
-    const double pivot = L_(j, j);
+    double* col_j = L + j * ld;
+    const double pivot = col_j[j];
     if (!(pivot > 0.0) || !std::isfinite(pivot)) return false;
     const double root = std::sqrt(pivot);
-    L_(j, j) = root;
-    L_.col(j).segment(j + 1, n - j - 1) /= root;
+    col_j[j] = root;
+    const double inv = 1.0 / root;
+    for (int i = j + 1; i < n; ++i) col_j[i] *= inv;
     for (int k = j + 1; k < n; ++k) {
-      L_.col(k).segment(k, n - k) -= L_(k, j) * L_.col(j).segment(k, n - k);
+      double* col_k = L + k * ld;
+      const double f = col_j[k];
+      for (int i = k; i < n; ++i) col_k[i] -= f * col_j[i];
     }
   }
-  // J = L^-T (upper triangular): column j solves L'y = e_j by back substitution.
+  // L^-1 column by column (forward substitution in axpy form), stored transposed: J = L^-T.
+  double* y = work2_.data();
   for (int j = 0; j < n; ++j) {
-    auto column = J_.col(j);
-    column.segment(j + 1, n - j - 1).setZero();
-    column[j] = 1.0 / L_(j, j);
-    for (int k = j - 1; k >= 0; --k) {
-      const double dot = L_.col(k).segment(k + 1, j - k).dot(column.segment(k + 1, j - k));
-      column[k] = -dot / L_(k, k);
+    for (int i = j; i < n; ++i) y[i] = 0.0;
+    y[j] = 1.0;
+    for (int k = j; k < n; ++k) {
+      const double* col_k = L + k * ld;
+      const double yk = y[k] / col_k[k];
+      y[k] = yk;
+      for (int i = k + 1; i < n; ++i) y[i] -= yk * col_k[i];
     }
+    // Row j of J is column j of L^-1 (zero above the diagonal of L^-1).
+    for (int i = 0; i < j; ++i) J_(j, i) = 0.0;
+    for (int i = j; i < n; ++i) J_(j, i) = y[i];
   }
   return true;
 }
@@ -420,11 +432,12 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
   }
 
   bool polished = false;
+  bool projected = true;  // x is exactly the working set's equality point (no steps taken)
   for (;;) {
     int p = -1;
     int side = 0;
     if (!most_violated(problem, p, side)) {
-      if (polished) return finish(problem, QpStatus::kOptimal);
+      if (polished || projected) return finish(problem, QpStatus::kOptimal);
       // The steps x += t z drift off the working set by rounding; project back once and
       // re-check, so active constraints hold to rounding of one solve.
       polished = true;
@@ -477,7 +490,10 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
       if (!dependent) t2 = std::max(-slack, 0.0) / d2_norm2;
       const double t = std::min(t1, t2);
       if (t == kInf) return finish(problem, QpStatus::kInfeasible);
-      if (t2 < kInf) x_.head(n) += t * z;
+      if (t2 < kInf) {
+        x_.head(n) += t * z;
+        projected = false;
+      }
       u_.head(q) -= t * r_.head(q);
       u_plus += t;
       if (t2 <= t1) {
