@@ -1,5 +1,6 @@
 # The core library: no LCM, no MuJoCo, no files or clocks of the daemon.
 # Split by area so that each area builds and tests on its own:
+#   ikinqp_shape - the primitive shapes (plain data; also used by the scenario loader)
 #   ikinqp_qp    - the dense QP solver          (src/qp_*.cc)
 #   ikinqp_geom  - kinematics, shapes, distance, collision world
 #   ikinqp_ctrl  - trajectories and the controller (everything else)
@@ -7,13 +8,13 @@
 file(GLOB IKINQP_QP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/qp_*.cc)
 file(GLOB IKINQP_GEOM_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/kinematics*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/shape*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/distance*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/collision*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/urdf*.cc)
 file(GLOB IKINQP_ALL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 set(IKINQP_CTRL_SOURCES ${IKINQP_ALL_SOURCES})
-list(REMOVE_ITEM IKINQP_CTRL_SOURCES ${IKINQP_QP_SOURCES} ${IKINQP_GEOM_SOURCES} "")
+list(REMOVE_ITEM IKINQP_CTRL_SOURCES ${IKINQP_QP_SOURCES} ${IKINQP_GEOM_SOURCES}
+  ${CMAKE_CURRENT_SOURCE_DIR}/shape.cc "")
 
 function(ikinqp_core_library name)
   set(sources ${ARGN})
@@ -29,10 +30,11 @@ function(ikinqp_core_library name)
   endif()
 endfunction()
 
+ikinqp_core_library(ikinqp_shape ${CMAKE_CURRENT_SOURCE_DIR}/shape.cc)
 ikinqp_core_library(ikinqp_qp ${IKINQP_QP_SOURCES})
 ikinqp_core_library(ikinqp_geom ${IKINQP_GEOM_SOURCES})
 if(IKINQP_GEOM_SOURCES)
-  target_link_libraries(ikinqp_geom PUBLIC ikinqp_urdfdom PRIVATE PkgConfig::CCD)
+  target_link_libraries(ikinqp_geom PUBLIC ikinqp_shape ikinqp_urdfdom PRIVATE PkgConfig::CCD)
 endif()
 ikinqp_core_library(ikinqp_ctrl ${IKINQP_CTRL_SOURCES})
 if(IKINQP_CTRL_SOURCES)

@@ -10,7 +10,7 @@ foreach(test_source ${IKINQP_UNIT_TESTS})
     # MuJoCo is the independent oracle for kinematics and distances.
     target_link_libraries(${test_name} PRIVATE ikinqp_geom mujoco::mujoco)
   else()
-    target_link_libraries(${test_name} PRIVATE ikinqp ikinqp_common)
+    target_link_libraries(${test_name} PRIVATE ikinqp ikinqp_common $<TARGET_NAME_IF_EXISTS:ikinqp_setup>)
   endif()
   target_link_libraries(${test_name} PRIVATE GTest::gtest_main ikinqp_warnings)
   target_compile_definitions(${test_name} PRIVATE
