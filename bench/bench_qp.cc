@@ -40,18 +40,26 @@ std::vector<QpProblem> drifting_sequence(const SequenceSpec& spec, unsigned seed
   Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(2 * spec.task_rows, n);
   for (int arm = 0; arm < 2; ++arm) {
     for (int i = 0; i < spec.task_rows; ++i) {
-      for (int j = 0; j < half; ++j) jac(arm * spec.task_rows + i, arm * half + j) = normal(rng);
+      for (int j = 0; j < half; ++j) {
+        jac(arm * spec.task_rows + i, arm * half + j) = normal(rng);
+      }
     }
   }
   Eigen::VectorXd error(2 * spec.task_rows);
-  for (auto& e : error) e = normal(rng);
+  for (auto& e : error) {
+    e = normal(rng);
+  }
   Eigen::MatrixXd rows(spec.m, n);
   for (int r = 0; r < spec.m; ++r) {
-    for (int j = 0; j < n; ++j) rows(r, j) = normal(rng);
+    for (int j = 0; j < n; ++j) {
+      rows(r, j) = normal(rng);
+    }
     rows.row(r).normalize();
   }
   Eigen::VectorXd margin(spec.m);
-  for (auto& v : margin) v = 0.05 + 0.3 * std::abs(normal(rng));
+  for (auto& v : margin) {
+    v = 0.05 + 0.3 * std::abs(normal(rng));
+  }
   std::vector<QpProblem> sequence;
   sequence.reserve(static_cast<std::size_t>(spec.steps));
   const double weight = 10.0;
@@ -73,13 +81,18 @@ std::vector<QpProblem> drifting_sequence(const SequenceSpec& spec, unsigned seed
     // Drift: the arms move a little each cycle.
     for (int arm = 0; arm < 2; ++arm) {
       for (int i = 0; i < spec.task_rows; ++i) {
-        for (int j = 0; j < half; ++j)
+        for (int j = 0; j < half; ++j) {
           jac(arm * spec.task_rows + i, arm * half + j) += 1e-3 * normal(rng);
+        }
       }
     }
-    for (auto& e : error) e += 1e-3 * normal(rng);
+    for (auto& e : error) {
+      e += 1e-3 * normal(rng);
+    }
     for (int r = 0; r < spec.m; ++r) {
-      for (int j = 0; j < n; ++j) rows(r, j) += 1e-3 * normal(rng);
+      for (int j = 0; j < n; ++j) {
+        rows(r, j) += 1e-3 * normal(rng);
+      }
       margin[r] += 1e-3 * normal(rng);
     }
   }
@@ -114,9 +127,13 @@ void run(benchmark::State& state, const SequenceSpec& spec, bool warm) {
     nwsr += solver.result().nwsr;
     nac += solver.result().nac;
     ++solves;
-    if (++k == sequence.size()) k = 0;
+    if (++k == sequence.size()) {
+      k = 0;
+    }
   }
-  if (times.empty()) return;
+  if (times.empty()) {
+    return;
+  }
   std::sort(times.begin(), times.end());
   const auto at = [&](double q) {
     return times[std::min(times.size() - 1,

@@ -28,7 +28,9 @@ void write_number(std::ostream& out, double value) {
 template <typename Vector>
 void write_vector(std::ostream& out, const Vector& v) {
   for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (i > 0) out << ' ';
+    if (i > 0) {
+      out << ' ';
+    }
     write_number(out, v[i]);
   }
   out << '\n';
@@ -47,14 +49,22 @@ class Tokens {
 
   double number(const std::string& what) {
     const std::string_view token = next(what);
-    if (token == "inf" || token == "+inf") return kInf;
-    if (token == "-inf") return -kInf;
+    if (token == "inf" || token == "+inf") {
+      return kInf;
+    }
+    if (token == "-inf") {
+      return -kInf;
+    }
     double value = 0.0;
     const char* first = token.data();
     const char* last = first + token.size();
-    if (*first == '+') ++first;
+    if (*first == '+') {
+      ++first;
+    }
     const auto [ptr, ec] = std::from_chars(first, last, value);
-    if (ec != std::errc() || ptr != last) fail(what, "bad number '" + std::string(token) + "'");
+    if (ec != std::errc() || ptr != last) {
+      fail(what, "bad number '" + std::string(token) + "'");
+    }
     return value;
   }
 
@@ -85,7 +95,9 @@ class Tokens {
         ++line_;
         ++pos_;
       } else if (c == '#') {
-        while (pos_ < text_.size() && text_[pos_] != '\n') ++pos_;
+        while (pos_ < text_.size() && text_[pos_] != '\n') {
+          ++pos_;
+        }
       } else if (c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v') {
         ++pos_;
       } else {
@@ -96,7 +108,9 @@ class Tokens {
 
   std::string_view next(const std::string& what) {
     skip_space_and_comments();
-    if (pos_ >= text_.size()) fail(what, "end of file");
+    if (pos_ >= text_.size()) {
+      fail(what, "end of file");
+    }
     const std::size_t start = pos_;
     while (pos_ < text_.size()) {
       const char c = text_[pos_];
@@ -138,11 +152,15 @@ void write_qp(std::ostream& out, const QpProblem& problem, std::string_view comm
   const int n = problem.n();
   const int m = problem.m();
   out << n << ' ' << m << '\n';
-  for (int i = 0; i < n; ++i) write_vector(out, problem.H().row(i));
+  for (int i = 0; i < n; ++i) {
+    write_vector(out, problem.H().row(i));
+  }
   write_vector(out, problem.g());
   write_vector(out, problem.lb());
   write_vector(out, problem.ub());
-  for (int i = 0; i < m; ++i) write_vector(out, problem.A().row(i));
+  for (int i = 0; i < m; ++i) {
+    write_vector(out, problem.A().row(i));
+  }
   if (m > 0) {
     write_vector(out, problem.lbA());
     write_vector(out, problem.ubA());
@@ -160,19 +178,35 @@ std::vector<QpProblem> read_qps(std::istream& in, const std::string& source_name
     tokens.set_problem(static_cast<int>(problems.size()));
     const int n = tokens.size("n (number of variables)");
     const int m = tokens.size("m (number of rows)");
-    if (n > kMaxSize || m > kMaxSize) tokens.fail("n, m <= 65536", "n " + std::to_string(n));
+    if (n > kMaxSize || m > kMaxSize) {
+      tokens.fail("n, m <= 65536", "n " + std::to_string(n));
+    }
     QpProblem p(n, m);
     for (int i = 0; i < n; ++i) {
-      for (int j = 0; j < n; ++j) p.H()(i, j) = tokens.number(element("H", i, j));
+      for (int j = 0; j < n; ++j) {
+        p.H()(i, j) = tokens.number(element("H", i, j));
+      }
     }
-    for (int i = 0; i < n; ++i) p.g()[i] = tokens.number(element("g", i));
-    for (int i = 0; i < n; ++i) p.lb()[i] = tokens.number(element("lb", i));
-    for (int i = 0; i < n; ++i) p.ub()[i] = tokens.number(element("ub", i));
+    for (int i = 0; i < n; ++i) {
+      p.g()[i] = tokens.number(element("g", i));
+    }
+    for (int i = 0; i < n; ++i) {
+      p.lb()[i] = tokens.number(element("lb", i));
+    }
+    for (int i = 0; i < n; ++i) {
+      p.ub()[i] = tokens.number(element("ub", i));
+    }
     for (int i = 0; i < m; ++i) {
-      for (int j = 0; j < n; ++j) p.A()(i, j) = tokens.number(element("A", i, j));
+      for (int j = 0; j < n; ++j) {
+        p.A()(i, j) = tokens.number(element("A", i, j));
+      }
     }
-    for (int i = 0; i < m; ++i) p.lbA()[i] = tokens.number(element("lbA", i));
-    for (int i = 0; i < m; ++i) p.ubA()[i] = tokens.number(element("ubA", i));
+    for (int i = 0; i < m; ++i) {
+      p.lbA()[i] = tokens.number(element("lbA", i));
+    }
+    for (int i = 0; i < m; ++i) {
+      p.ubA()[i] = tokens.number(element("ubA", i));
+    }
     problems.push_back(std::move(p));
   }
   return problems;
@@ -180,7 +214,9 @@ std::vector<QpProblem> read_qps(std::istream& in, const std::string& source_name
 
 std::vector<QpProblem> read_qp_file(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open QP file");
+  if (!in) {
+    throw std::runtime_error(path + ": cannot open QP file");
+  }
   return read_qps(in, path);
 }
 

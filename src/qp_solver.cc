@@ -26,7 +26,9 @@ double seconds_since(std::chrono::steady_clock::time_point start) noexcept {
 
 // Plane rotation [c s; -s c] that maps (a, b) to (h, 0); returns false when b is already 0.
 bool givens(double a, double b, double& c, double& s, double& h) noexcept {
-  if (b == 0.0) return false;
+  if (b == 0.0) {
+    return false;
+  }
   h = std::sqrt(a * a + b * b);  // entries are O(1..1e8): no overflow concern, 5x faster than hypot
   c = a / h;
   s = b / h;
@@ -105,19 +107,27 @@ void QpSolver::reset_warm_start() noexcept {
 }
 
 bool QpSolver::validate(const QpProblem& problem) const noexcept {
-  if (n_ > max_n_ || m_ > max_m_) return false;
+  if (n_ > max_n_ || m_ > max_m_) {
+    return false;
+  }
   // H is checked by factorize() and A by prepare_rows(), which read them anyway.
-  if (!problem.g().allFinite()) return false;
+  if (!problem.g().allFinite()) {
+    return false;
+  }
   for (int i = 0; i < n_; ++i) {
     const double lo = problem.lb()[i];
     const double hi = problem.ub()[i];
     // !(lo <= hi) also catches NaN.
-    if (!(lo <= hi) || lo == kInf || hi == -kInf) return false;
+    if (!(lo <= hi) || lo == kInf || hi == -kInf) {
+      return false;
+    }
   }
   for (int i = 0; i < m_; ++i) {
     const double lo = problem.lbA()[i];
     const double hi = problem.ubA()[i];
-    if (!(lo <= hi) || lo == kInf || hi == -kInf) return false;
+    if (!(lo <= hi) || lo == kInf || hi == -kInf) {
+      return false;
+    }
   }
   return true;
 }
@@ -129,36 +139,52 @@ bool QpSolver::factorize(const QpProblem& problem) noexcept {
   double* L = L_.data();
   // Right-looking Cholesky on the lower triangle; every inner loop runs down a contiguous column.
   for (int j = 0; j < n; ++j) {
-    for (int i = j; i < n; ++i) L[i + j * ld] = H(i, j);
+    for (int i = j; i < n; ++i) {
+      L[i + j * ld] = H(i, j);
+    }
   }
   for (int j = 0; j < n; ++j) {
     double* col_j = L + j * ld;
     const double pivot = col_j[j];
-    if (!(pivot > 0.0) || !std::isfinite(pivot)) return false;
+    if (!(pivot > 0.0) || !std::isfinite(pivot)) {
+      return false;
+    }
     const double root = std::sqrt(pivot);
     col_j[j] = root;
     const double inv = 1.0 / root;
-    for (int i = j + 1; i < n; ++i) col_j[i] *= inv;
+    for (int i = j + 1; i < n; ++i) {
+      col_j[i] *= inv;
+    }
     for (int k = j + 1; k < n; ++k) {
       double* col_k = L + k * ld;
       const double f = col_j[k];
-      for (int i = k; i < n; ++i) col_k[i] -= f * col_j[i];
+      for (int i = k; i < n; ++i) {
+        col_k[i] -= f * col_j[i];
+      }
     }
   }
   // L^-1 column by column (forward substitution in axpy form), stored transposed: J = L^-T.
   double* y = work2_.data();
   for (int j = 0; j < n; ++j) {
-    for (int i = j; i < n; ++i) y[i] = 0.0;
+    for (int i = j; i < n; ++i) {
+      y[i] = 0.0;
+    }
     y[j] = 1.0;
     for (int k = j; k < n; ++k) {
       const double* col_k = L + k * ld;
       const double yk = y[k] / col_k[k];
       y[k] = yk;
-      for (int i = k + 1; i < n; ++i) y[i] -= yk * col_k[i];
+      for (int i = k + 1; i < n; ++i) {
+        y[i] -= yk * col_k[i];
+      }
     }
     // Row j of J is column j of L^-1 (zero above the diagonal of L^-1).
-    for (int i = 0; i < j; ++i) J_(j, i) = 0.0;
-    for (int i = j; i < n; ++i) J_(j, i) = y[i];
+    for (int i = 0; i < j; ++i) {
+      J_(j, i) = 0.0;
+    }
+    for (int i = j; i < n; ++i) {
+      J_(j, i) = y[i];
+    }
   }
   return true;
 }
@@ -171,11 +197,15 @@ QpSolver::RowsStatus QpSolver::prepare_rows(const QpProblem& problem) noexcept {
     row_slot_[i] = -1;
     const double lo = problem.lbA()[i];
     const double hi = problem.ubA()[i];
-    if (lo == -kInf && hi == kInf) continue;  // far collision pairs: free rows cost this check only
+    if (lo == -kInf && hi == kInf) {
+      continue;  // far collision pairs: free rows cost this check only
+    }
     auto column = AT_.col(m_finite_).head(n_);
     column = A.row(i).transpose();
     const double norm2 = column.squaredNorm();
-    if (!std::isfinite(norm2)) return RowsStatus::kInvalid;
+    if (!std::isfinite(norm2)) {
+      return RowsStatus::kInvalid;
+    }
     const double zero = settings_.zero_row_tolerance;
     if (norm2 <= zero * zero) {
       // 0 = a'x must lie within the bounds; otherwise no x is feasible.
@@ -199,13 +229,17 @@ QpSolver::RowsStatus QpSolver::prepare_rows(const QpProblem& problem) noexcept {
 }
 
 double QpSolver::constraint_value(int id) const noexcept {
-  if (id < n_) return x_[id];
+  if (id < n_) {
+    return x_[id];
+  }
   const int slot = row_slot_[id - n_];
   return AT_.col(slot).head(n_).dot(x_.head(n_));
 }
 
 double QpSolver::constraint_bound(const QpProblem& problem, int id, int side) const noexcept {
-  if (id < n_) return side > 0 ? problem.lb()[id] : problem.ub()[id];
+  if (id < n_) {
+    return side > 0 ? problem.lb()[id] : problem.ub()[id];
+  }
   const int slot = row_slot_[id - n_];
   return side > 0 ? row_lower_[slot] : row_upper_[slot];
 }
@@ -219,7 +253,9 @@ void QpSolver::compute_d(int id, int side) noexcept {
     const int slot = row_slot_[id - n];
     d.noalias() = J_.topLeftCorner(n, n).transpose() * AT_.col(slot).head(n);
   }
-  if (side < 0) d = -d;
+  if (side < 0) {
+    d = -d;
+  }
 }
 
 bool QpSolver::add_to_working_set(int id, int side, double multiplier) noexcept {
@@ -230,12 +266,16 @@ bool QpSolver::add_to_working_set(int id, int side, double multiplier) noexcept 
     double c = 0.0;
     double s = 0.0;
     double h = 0.0;
-    if (!givens(d_[j - 1], d_[j], c, s, h)) continue;
+    if (!givens(d_[j - 1], d_[j], c, s, h)) {
+      continue;
+    }
     d_[j - 1] = h;
     d_[j] = 0.0;
     rotate_columns(&J_(0, j - 1), &J_(0, j), n, c, s);
   }
-  if (q >= n || d_[q] == 0.0 || !std::isfinite(d_[q])) return false;
+  if (q >= n || d_[q] == 0.0 || !std::isfinite(d_[q])) {
+    return false;
+  }
   R_.col(q).head(q + 1) = d_.head(q + 1);
   active_id_[q] = id;
   active_side_[q] = side;
@@ -260,7 +300,9 @@ void QpSolver::drop_from_working_set(int k) noexcept {
     double c = 0.0;
     double s = 0.0;
     double h = 0.0;
-    if (!givens(R_(j, j), R_(j + 1, j), c, s, h)) continue;
+    if (!givens(R_(j, j), R_(j + 1, j), c, s, h)) {
+      continue;
+    }
     R_(j, j) = h;
     R_(j + 1, j) = 0.0;
     for (int col = j + 1; col < q - 1; ++col) {
@@ -297,7 +339,9 @@ void QpSolver::equality_point_from_working_set(const QpProblem& problem) noexcep
 }
 
 bool QpSolver::is_equality(const QpProblem& problem, int id) const noexcept {
-  if (id < n_) return problem.lb()[id] == problem.ub()[id];
+  if (id < n_) {
+    return problem.lb()[id] == problem.ub()[id];
+  }
   const int slot = row_slot_[id - n_];
   return row_lower_[slot] == row_upper_[slot];
 }
@@ -315,11 +359,17 @@ void QpSolver::try_previous_working_set(const QpProblem& problem) noexcept {
   for (int k = 0; k < previous_q_ && q_ < n; ++k) {
     const int id = previous_id_[k];
     const int side = previous_side_[k];
-    if (id >= n && row_slot_[id - n] < 0) continue;  // row became free
-    if (state_[id] != 0 || std::isinf(constraint_bound(problem, id, side))) continue;
+    if (id >= n && row_slot_[id - n] < 0) {
+      continue;  // row became free
+    }
+    if (state_[id] != 0 || std::isinf(constraint_bound(problem, id, side))) {
+      continue;
+    }
     compute_d(id, side);
     const double d2 = d_.segment(q_, n - q_).norm();
-    if (d2 <= settings_.dependency_tolerance * d_.head(n).norm()) continue;
+    if (d2 <= settings_.dependency_tolerance * d_.head(n).norm()) {
+      continue;
+    }
     add_to_working_set(id, side, 0.0);
   }
   // Keep the guess only where its multipliers have the right sign; equalities just flip side.
@@ -329,7 +379,9 @@ void QpSolver::try_previous_working_set(const QpProblem& problem) noexcept {
     int worst = -1;
     double worst_value = -1e-12 * scale;
     for (int j = 0; j < q_; ++j) {
-      if (u_[j] >= 0.0) continue;
+      if (u_[j] >= 0.0) {
+        continue;
+      }
       if (is_equality(problem, active_id_[j])) {
         flip_side(j);
       } else if (u_[j] < worst_value) {
@@ -337,11 +389,15 @@ void QpSolver::try_previous_working_set(const QpProblem& problem) noexcept {
         worst = j;
       }
     }
-    if (worst < 0) break;
+    if (worst < 0) {
+      break;
+    }
     drop_from_working_set(worst);
     ++result_.nwsr;
   }
-  for (int j = 0; j < q_; ++j) u_[j] = std::max(u_[j], 0.0);
+  for (int j = 0; j < q_; ++j) {
+    u_[j] = std::max(u_[j], 0.0);
+  }
 }
 
 bool QpSolver::most_violated(const QpProblem& problem, int& id, int& side) noexcept {
@@ -352,7 +408,9 @@ bool QpSolver::most_violated(const QpProblem& problem, int& id, int& side) noexc
   const auto lb = problem.lb();
   const auto ub = problem.ub();
   for (int i = 0; i < n; ++i) {
-    if (state_[i] != 0) continue;
+    if (state_[i] != 0) {
+      continue;
+    }
     const double xi = x_[i];
     const double lo = lb[i];
     const double hi = ub[i];
@@ -378,7 +436,9 @@ bool QpSolver::most_violated(const QpProblem& problem, int& id, int& side) noexc
     values.noalias() = AT_.topLeftCorner(n, mf).transpose() * x_.head(n);
     for (int s = 0; s < mf; ++s) {
       const int row_id = n + row_index_[s];
-      if (state_[row_id] != 0) continue;
+      if (state_[row_id] != 0) {
+        continue;
+      }
       const double value = values[s];
       if (value < row_lower_[s]) {
         const double v = (row_lower_[s] - value) * row_lower_scale_[s];
@@ -413,7 +473,9 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
   result_.iteration_limit_hit = false;
   result_.time_limit_hit = false;
   result_.warm_started = false;
-  if (!validate(problem)) return finish(problem, QpStatus::kInvalidInput);
+  if (!validate(problem)) {
+    return finish(problem, QpStatus::kInvalidInput);
+  }
   const int n = n_;
   state_.head(n + m_).setZero();
   if (!factorize(problem)) {
@@ -421,8 +483,12 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
     return finish(problem, finite ? QpStatus::kNumericalFailure : QpStatus::kInvalidInput);
   }
   const RowsStatus rows = prepare_rows(problem);
-  if (rows == RowsStatus::kInvalid) return finish(problem, QpStatus::kInvalidInput);
-  if (rows == RowsStatus::kInfeasible) return finish(problem, QpStatus::kInfeasible);
+  if (rows == RowsStatus::kInvalid) {
+    return finish(problem, QpStatus::kInvalidInput);
+  }
+  if (rows == RowsStatus::kInfeasible) {
+    return finish(problem, QpStatus::kInfeasible);
+  }
 
   if (settings_.warm_start && previous_n_ == n && previous_m_ == m_ && previous_q_ > 0) {
     result_.warm_started = true;
@@ -437,13 +503,17 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
     int p = -1;
     int side = 0;
     if (!most_violated(problem, p, side)) {
-      if (polished || projected) return finish(problem, QpStatus::kOptimal);
+      if (polished || projected) {
+        return finish(problem, QpStatus::kOptimal);
+      }
       // The steps x += t z drift off the working set by rounding; project back once and
       // re-check, so active constraints hold to rounding of one solve.
       polished = true;
       equality_point_from_working_set(problem);
       for (int j = 0; j < q_; ++j) {
-        if (u_[j] < 0.0 && is_equality(problem, active_id_[j])) flip_side(j);
+        if (u_[j] < 0.0 && is_equality(problem, active_id_[j])) {
+          flip_side(j);
+        }
         u_[j] = std::max(u_[j], 0.0);
       }
       continue;
@@ -487,9 +557,13 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
       const bool dependent = d2_norm2 <= tol * tol * d_norm2;
       const double slack = side * constraint_value(p) - bound;  // < 0 while p is violated
       double t2 = kInf;                                         // primal step to satisfy p
-      if (!dependent) t2 = std::max(-slack, 0.0) / d2_norm2;
+      if (!dependent) {
+        t2 = std::max(-slack, 0.0) / d2_norm2;
+      }
       const double t = std::min(t1, t2);
-      if (t == kInf) return finish(problem, QpStatus::kInfeasible);
+      if (t == kInf) {
+        return finish(problem, QpStatus::kInfeasible);
+      }
       if (t2 < kInf) {
         x_.head(n) += t * z;
         projected = false;
@@ -553,7 +627,9 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
   aty.setZero();
   for (int j = 0; j < q_; ++j) {
     const int id = active_id_[j];
-    if (id >= n) aty += ya[id - n] * AT_.col(row_slot_[id - n]).head(n);
+    if (id >= n) {
+      aty += ya[id - n] * AT_.col(row_slot_[id - n]).head(n);
+    }
   }
   const double scale =
       std::max({1.0, hx.cwiseAbs().maxCoeff(), g.cwiseAbs().maxCoeff(), aty.cwiseAbs().maxCoeff()});
@@ -567,8 +643,12 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
   for (int i = 0; i < n; ++i) {
     const double lo = problem.lb()[i];
     const double hi = problem.ub()[i];
-    if (lo > -kInf) primal = std::max(primal, (lo - x[i]) / std::max(1.0, std::abs(lo)));
-    if (hi < kInf) primal = std::max(primal, (x[i] - hi) / std::max(1.0, std::abs(hi)));
+    if (lo > -kInf) {
+      primal = std::max(primal, (lo - x[i]) / std::max(1.0, std::abs(lo)));
+    }
+    if (hi < kInf) {
+      primal = std::max(primal, (x[i] - hi) / std::max(1.0, std::abs(hi)));
+    }
     if (yb[i] > 0.0) {
       complementarity =
           std::max(complementarity, yb[i] * std::abs(x[i] - lo) / std::max(1.0, std::abs(lo)));
@@ -586,8 +666,12 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
     const double lo = row_lower_[s];
     const double hi = row_upper_[s];
     const double norm = std::max(1.0, row_norm_[s]);
-    if (lo > -kInf) primal = std::max(primal, (lo - ax[s]) / std::max(norm, std::abs(lo)));
-    if (hi < kInf) primal = std::max(primal, (ax[s] - hi) / std::max(norm, std::abs(hi)));
+    if (lo > -kInf) {
+      primal = std::max(primal, (lo - ax[s]) / std::max(norm, std::abs(lo)));
+    }
+    if (hi < kInf) {
+      primal = std::max(primal, (ax[s] - hi) / std::max(norm, std::abs(hi)));
+    }
     if (ya[i] > 0.0) {
       complementarity =
           std::max(complementarity, ya[i] * std::abs(ax[s] - lo) / std::max(norm, std::abs(lo)));

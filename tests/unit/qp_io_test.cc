@@ -20,13 +20,17 @@ QpProblem random_problem(std::mt19937& rng, int n, int m) {
   std::uniform_int_distribution<int> kind(0, 3);
   QpProblem p(n, m);
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) p.H()(i, j) = normal(rng) * 1e-7 + normal(rng);
+    for (int j = 0; j < n; ++j) {
+      p.H()(i, j) = normal(rng) * 1e-7 + normal(rng);
+    }
     p.g()[i] = normal(rng) * 1e12;
     p.lb()[i] = kind(rng) == 0 ? -kInf : normal(rng) / 3.0;
     p.ub()[i] = kind(rng) == 0 ? kInf : p.lb()[i] + 1.0 / 7.0;
   }
   for (int r = 0; r < m; ++r) {
-    for (int j = 0; j < n; ++j) p.A()(r, j) = normal(rng) * 1e-300;
+    for (int j = 0; j < n; ++j) {
+      p.A()(r, j) = normal(rng) * 1e-300;
+    }
     p.lbA()[r] = kind(rng) == 0 ? -kInf : normal(rng);
     p.ubA()[r] = kind(rng) == 0 ? kInf : 5e-324;  // the smallest denormal
   }
@@ -51,7 +55,9 @@ TEST(QpIo, RoundTripIsExact) {
   std::istringstream in(out.str());
   const std::vector<QpProblem> read = read_qps(in, "dump.qp");
   ASSERT_EQ(read.size(), written.size());
-  for (std::size_t k = 0; k < read.size(); ++k) EXPECT_TRUE(identical(read[k], written[k])) << k;
+  for (std::size_t k = 0; k < read.size(); ++k) {
+    EXPECT_TRUE(identical(read[k], written[k])) << k;
+  }
   EXPECT_NE(out.str().find("# second comment line\n"), std::string::npos);
   EXPECT_NE(out.str().find("-inf"), std::string::npos);
 }

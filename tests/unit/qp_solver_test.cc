@@ -22,7 +22,9 @@ namespace {
 std::atomic<long> g_allocations{0};
 std::atomic<bool> g_counting{false};
 void note_allocation() noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (g_counting.load(std::memory_order_relaxed)) {
+    g_allocations.fetch_add(1);
+  }
 }
 }  // namespace
 
@@ -48,7 +50,9 @@ void* realloc(void* ptr, std::size_t size) {
 void* operator new(std::size_t size) {
   note_allocation();
   void* ptr = __libc_malloc(size == 0 ? 1 : size);
-  if (ptr == nullptr) throw std::bad_alloc();
+  if (ptr == nullptr) {
+    throw std::bad_alloc();
+  }
   return ptr;
 }
 void* operator new[](std::size_t size) {
@@ -85,7 +89,9 @@ Eigen::MatrixXd random_orthogonal(std::mt19937& rng, int n) {
   std::normal_distribution<double> normal(0.0, 1.0);
   Eigen::MatrixXd M(n, n);
   for (int j = 0; j < n; ++j) {
-    for (int i = 0; i < n; ++i) M(i, j) = normal(rng);
+    for (int i = 0; i < n; ++i) {
+      M(i, j) = normal(rng);
+    }
   }
   Eigen::HouseholderQR<Eigen::MatrixXd> qr(M);
   return qr.householderQ();
@@ -104,16 +110,24 @@ QpProblem random_problem(std::mt19937& rng, int n, int m, const ProblemOptions& 
   }
   p.H() = Q * eig.asDiagonal() * Q.transpose();
   p.H() = (0.5 * (p.H() + p.H().transpose())).eval();
-  for (int i = 0; i < n; ++i) p.g()[i] = 10.0 * magnitude * normal(rng);
+  for (int i = 0; i < n; ++i) {
+    p.g()[i] = 10.0 * magnitude * normal(rng);
+  }
   Eigen::VectorXd x0(n);
-  for (int i = 0; i < n; ++i) x0[i] = normal(rng);
+  for (int i = 0; i < n; ++i) {
+    x0[i] = normal(rng);
+  }
   int equalities = 0;
   auto pick_bounds = [&](double value, double spread, double& lo, double& hi) {
     const double kind = uniform(rng);
     lo = -kInf;
     hi = kInf;
-    if (!options.feasible) value = spread * normal(rng);
-    if (kind < options.free_fraction) return;
+    if (!options.feasible) {
+      value = spread * normal(rng);
+    }
+    if (kind < options.free_fraction) {
+      return;
+    }
     if (kind < options.free_fraction + options.equality_fraction && equalities < n / 2) {
       ++equalities;
       lo = hi = value;
@@ -129,10 +143,14 @@ QpProblem random_problem(std::mt19937& rng, int n, int m, const ProblemOptions& 
       hi = value + spread * uniform(rng);
     }
   };
-  for (int i = 0; i < n; ++i) pick_bounds(x0[i], 1.0, p.lb()[i], p.ub()[i]);
+  for (int i = 0; i < n; ++i) {
+    pick_bounds(x0[i], 1.0, p.lb()[i], p.ub()[i]);
+  }
   for (int r = 0; r < m; ++r) {
     const double row_scale = std::pow(10.0, 2.0 * uniform(rng) - 1.0);
-    for (int j = 0; j < n; ++j) p.A()(r, j) = row_scale * normal(rng);
+    for (int j = 0; j < n; ++j) {
+      p.A()(r, j) = row_scale * normal(rng);
+    }
     pick_bounds(p.A().row(r).dot(x0), p.A().row(r).norm(), p.lbA()[r], p.ubA()[r]);
   }
   return p;
@@ -182,13 +200,17 @@ QpProblem random_problem(std::mt19937& rng, int n, int m, const ProblemOptions& 
   const double x_scale = n > 0 ? x.lpNorm<Eigen::Infinity>() : 0.0;
   for (int i = 0; i < n; ++i) {
     auto ok = check("bound", i, x[i], p.lb()[i], p.ub()[i], yb[i], 0.0);
-    if (!ok) return ok;
+    if (!ok) {
+      return ok;
+    }
   }
   const Eigen::VectorXd ax = p.A() * x;
   for (int i = 0; i < m; ++i) {
     auto ok =
         check("row", i, ax[i], p.lbA()[i], p.ubA()[i], ya[i], p.A().row(i).lpNorm<1>() * x_scale);
-    if (!ok) return ok;
+    if (!ok) {
+      return ok;
+    }
   }
   return ::testing::AssertionSuccess();
 }
@@ -262,7 +284,9 @@ TEST(QpSolver, RandomProblemsMeetKkt) {
     ProblemOptions options;
     options.log10_condition = pick_cond(rng);
     options.free_fraction = trial % 3 == 0 ? 0.8 : 0.2;
-    if (trial % 7 == 0) solver.reset_warm_start();
+    if (trial % 7 == 0) {
+      solver.reset_warm_start();
+    }
     const QpProblem p = random_problem(rng, n, m, options);
     const QpStatus status = solver.solve(p);
     // Feasible by construction, so anything but optimal is a failure.
@@ -322,7 +346,9 @@ class EnumerationOracle {
       Eigen::VectorXd normal = Eigen::VectorXd::Unit(n_, i);
       add(normal, p.lb()[i], p.ub()[i]);
     }
-    for (int i = 0; i < p.m(); ++i) add(p.A().row(i).transpose(), p.lbA()[i], p.ubA()[i]);
+    for (int i = 0; i < p.m(); ++i) {
+      add(p.A().row(i).transpose(), p.lbA()[i], p.ubA()[i]);
+    }
   }
 
   OracleAnswer solve() {
@@ -344,18 +370,24 @@ class EnumerationOracle {
   };
 
   void add(const Eigen::VectorXd& normal, double lo, double hi) {
-    if (lo == -kInf && hi == kInf) return;
+    if (lo == -kInf && hi == kInf) {
+      return;
+    }
     constraints_.push_back({normal, lo, hi});
   }
 
   void recurse(std::size_t c) {
-    if (answer_.feasible) return;
+    if (answer_.feasible) {
+      return;
+    }
     if (c == constraints_.size()) {
       evaluate();
       return;
     }
     recurse(c + 1);
-    if (static_cast<int>(active_.size()) >= n_) return;
+    if (static_cast<int>(active_.size()) >= n_) {
+      return;
+    }
     const Constraint& con = constraints_[c];
     const int index = static_cast<int>(c);
     if (con.lo == con.hi) {
@@ -389,22 +421,32 @@ class EnumerationOracle {
       rhs[n_ + j] = active_[j].side < 0 ? con.hi : con.lo;
     }
     Eigen::FullPivLU<Eigen::MatrixXd> lu(kkt);
-    if (!lu.isInvertible()) return;
+    if (!lu.isInvertible()) {
+      return;
+    }
     const Eigen::VectorXd sol = lu.solve(rhs);
     const Eigen::VectorXd x = sol.head(n_);
     const double tol = 1e-9;
     for (int j = 0; j < k; ++j) {
       const double u = sol[n_ + j];
       const double u_tol = tol * std::max(1.0, sol.tail(k).lpNorm<Eigen::Infinity>());
-      if (active_[j].side > 0 && u < -u_tol) return;
-      if (active_[j].side < 0 && u > u_tol) return;
+      if (active_[j].side > 0 && u < -u_tol) {
+        return;
+      }
+      if (active_[j].side < 0 && u > u_tol) {
+        return;
+      }
     }
     const double x_scale = x.lpNorm<Eigen::Infinity>();
     for (const Constraint& con : constraints_) {
       const double v = con.normal.dot(x);
       const double rounding = con.normal.lpNorm<1>() * x_scale;  // of the product a'x
-      if (v < con.lo - tol * std::max({1.0, std::abs(con.lo), rounding})) return;
-      if (v > con.hi + tol * std::max({1.0, std::abs(con.hi), rounding})) return;
+      if (v < con.lo - tol * std::max({1.0, std::abs(con.lo), rounding})) {
+        return;
+      }
+      if (v > con.hi + tol * std::max({1.0, std::abs(con.hi), rounding})) {
+        return;
+      }
     }
     answer_.feasible = true;
     answer_.x = x;
@@ -591,9 +633,13 @@ TEST(QpSolver, DegenerateProblemsDoNotCycle) {
     const int m = 4 * n;
     QpProblem p = random_problem(rng, n, m, ProblemOptions{});
     Eigen::VectorXd x0(n);
-    for (int i = 0; i < n; ++i) x0[i] = normal(rng);
+    for (int i = 0; i < n; ++i) {
+      x0[i] = normal(rng);
+    }
     for (int r = 0; r < m; ++r) {
-      if (r % 3 == 1) p.A().row(r) = p.A().row(r - 1);  // duplicates
+      if (r % 3 == 1) {
+        p.A().row(r) = p.A().row(r - 1);  // duplicates
+      }
       const double v = p.A().row(r).dot(x0);
       p.lbA()[r] = r % 5 == 0 ? v : -kInf;  // equalities through x0 (consistent, redundant)
       p.ubA()[r] = v;                       // every row passes through x0
@@ -643,12 +689,18 @@ class DriftingSequence {
       : rng_(seed), p_(n, m), jac_(Eigen::MatrixXd::Zero(12, n)) {
     for (int arm = 0; arm < 2; ++arm) {
       for (int i = 0; i < 6; ++i) {
-        for (int j = 0; j < n / 2; ++j) jac_(6 * arm + i, arm * (n / 2) + j) = normal_(rng_);
+        for (int j = 0; j < n / 2; ++j) {
+          jac_(6 * arm + i, arm * (n / 2) + j) = normal_(rng_);
+        }
       }
     }
-    for (int i = 0; i < n; ++i) p_.g()[i] = normal_(rng_);
+    for (int i = 0; i < n; ++i) {
+      p_.g()[i] = normal_(rng_);
+    }
     for (int r = 0; r < m; ++r) {
-      for (int j = 0; j < n; ++j) p_.A()(r, j) = normal_(rng_);
+      for (int j = 0; j < n; ++j) {
+        p_.A()(r, j) = normal_(rng_);
+      }
       p_.A().row(r).normalize();
     }
     p_.lb().setConstant(-0.5);
@@ -670,9 +722,13 @@ class DriftingSequence {
                      return normal_(rng_);
                    }).cwiseProduct((jac_.array() != 0.0).cast<double>().matrix());
     update_h();
-    for (int i = 0; i < p_.n(); ++i) p_.g()[i] += size * normal_(rng_);
+    for (int i = 0; i < p_.n(); ++i) {
+      p_.g()[i] += size * normal_(rng_);
+    }
     for (int r = 0; r < p_.m(); ++r) {
-      for (int j = 0; j < p_.n(); ++j) p_.A()(r, j) += size * normal_(rng_);
+      for (int j = 0; j < p_.n(); ++j) {
+        p_.A()(r, j) += size * normal_(rng_);
+      }
       p_.ubA()[r] += size * normal_(rng_);
     }
   }
@@ -750,7 +806,9 @@ TEST(QpSolver, SolveDoesNotAllocate) {
   g_counting = true;
   int optimal = 0;
   for (int step = 0; step < 50; ++step) {
-    if (step % 10 == 0) solver.reset_warm_start();
+    if (step % 10 == 0) {
+      solver.reset_warm_start();
+    }
     optimal += solver.solve(sequence.problem()) == QpStatus::kOptimal ? 1 : 0;
     solver.solve(infeasible);
     solver.solve(invalid);
