@@ -2,6 +2,7 @@
 
 #include <urdf_parser/urdf_parser.h>
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <map>
@@ -114,6 +115,17 @@ class Builder {
     out_ << "  <visual>\n    <global offwidth=\"1280\" offheight=\"960\"/>\n"
             "    <quality shadowsize=\"4096\"/>\n    <headlight ambient=\"0.35 0.35 0.35\"/>\n"
             "  </visual>\n";
+    // The parked obstacle slots would otherwise stretch the model's extent, and with it the
+    // camera's near plane, to a kilometre.
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (const config::ArmConfig& a : sc_.arms) centre += a.base.translation();
+    if (!sc_.arms.empty()) centre /= static_cast<double>(sc_.arms.size());
+    double spread = 0.0;
+    for (const config::ArmConfig& a : sc_.arms) {
+      spread = std::max(spread, (a.base.translation() - centre).norm());
+    }
+    out_ << "  <statistic center=\"" << vec(centre + Eigen::Vector3d(0, 0, 0.4)) << "\" extent=\""
+         << num(1.2 + spread) << "\"/>\n";
     out_ << "  <asset>\n    <texture name=\"grid\" type=\"2d\" builtin=\"checker\" rgb1=\"0.3 0.35 "
             "0.4\" rgb2=\"0.2 0.25 0.3\" width=\"512\" height=\"512\"/>\n"
             "    <material name=\"grid\" texture=\"grid\" texrepeat=\"8 8\" reflectance=\"0.1\"/>\n"

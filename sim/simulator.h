@@ -62,7 +62,9 @@ class Simulator {
   void step();
 
   const SimState& state() const { return state_; }
-  double timestep() const;  // [s]
+  double timestep() const;                                                  // [s]
+  double command_timeout() const { return scenario_.sim.command_timeout; }  // [s]
+  const config::Scenario& scenario() const { return scenario_; }
   const std::vector<ArmLayout>& arms() const { return layouts_; }
   ObstaclePool& obstacles() { return *obstacles_; }
   const mjModel& model() const { return *plant_; }
