@@ -1,0 +1,113 @@
+#include "lcm_io.h"
+
+#include <time.h>
+
+#include <chrono>
+#include <cstdio>
+#include <stdexcept>
+
+namespace ikinqp::daemon {
+
+std::int64_t monotonic_ns() noexcept {
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
+}
+
+LcmIo::LcmIo(const std::string& url, const config::LcmConfig& channels, std::vector<ArmInfo> arms)
+    : channels_(channels), lcm_(url), decoder_(std::move(arms)) {
+  if (!lcm_.good()) throw std::runtime_error("cannot start LCM on '" + url + "'");
+  lcm_.subscribeFunction(channels_.state_channel, &LcmIo::on_state, this);
+  lcm_.subscribeFunction(channels_.waypoint_channel, &LcmIo::on_waypoint, this);
+  lcm_.subscribeFunction(channels_.obstacle_channel, &LcmIo::on_obstacle, this);
+}
+
+LcmIo::~LcmIo() {
+  stop();
+}
+
+void LcmIo::start() {
+  running_.store(true);
+  thread_ = std::thread([this] { receive_loop(); });
+}
+
+void LcmIo::stop() noexcept {
+  running_.store(false);
+  if (thread_.joinable()) thread_.join();
+}
+
+void LcmIo::receive_loop() noexcept {
+  while (running_.load(std::memory_order_relaxed)) {
+    if (lcm_.handleTimeout(50) < 0) {
+      if (!failed_.exchange(true)) std::fprintf(stderr, "ikinqp-daemon: LCM receive failed\n");
+      return;
+    }
+  }
+}
+
+void LcmIo::on_state(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmIo* self) {
+  self->on_packet(Channel::kState, rbuf->data, static_cast<int>(rbuf->data_size));
+}
+void LcmIo::on_waypoint(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmIo* self) {
+  self->on_packet(Channel::kWaypoint, rbuf->data, static_cast<int>(rbuf->data_size));
+}
+void LcmIo::on_obstacle(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmIo* self) {
+  self->on_packet(Channel::kObstacle, rbuf->data, static_cast<int>(rbuf->data_size));
+}
+
+void LcmIo::reject(const Rejection& why) noexcept {
+  if (!rejections_.push(why)) lost_.fetch_add(1, std::memory_order_relaxed);
+}
+
+void LcmIo::on_packet(Channel channel, const void* data, int size) noexcept {
+  Rejection why;
+  // The LCM message objects inside the decoder may grow on the first messages; an allocation
+  // failure there rejects the packet rather than ending the receive thread.
+  try {
+    switch (channel) {
+      case Channel::kState: {
+        StateInput s;
+        if (!decoder_.decode_state(data, size, s, why)) break;
+        s.received_ns = monotonic_ns();
+        if (!states_.push(s)) {
+          set_reason(why, "STATE: queue full (cycle thread stalled), step %lld dropped",
+                     static_cast<long long>(s.step));
+          break;
+        }
+        state_arrived_.release();
+        return;
+      }
+      case Channel::kWaypoint: {
+        WaypointInput w;
+        if (!decoder_.decode_waypoint(data, size, w, why)) break;
+        if (!waypoints_.push(w)) {
+          set_reason(why, "WAYPOINT %lld: queue full", static_cast<long long>(w.id));
+          break;
+        }
+        return;
+      }
+      case Channel::kObstacle: {
+        ObstacleInput o;
+        if (!decoder_.decode_obstacle(data, size, o, why)) break;
+        if (!obstacles_.push(o)) {
+          set_reason(why, "OBSTACLE %d: queue full", o.id);
+          break;
+        }
+        return;
+      }
+    }
+  } catch (const std::exception& e) {
+    set_reason(why, "input dropped: %.100s", e.what());
+  }
+  reject(why);
+}
+
+bool LcmIo::wait_state(double timeout_s) noexcept {
+  return state_arrived_.try_acquire_for(std::chrono::duration<double>(timeout_s));
+}
+
+bool LcmIo::publish(const std::string& channel, const std::uint8_t* data, int size) noexcept {
+  return lcm_.publish(channel, data, static_cast<unsigned int>(size)) == 0;
+}
+
+}  // namespace ikinqp::daemon

@@ -1,0 +1,77 @@
+// The daemon's LCM side. A receive thread handles LCM with a timeout, decodes and validates
+// STATE, WAYPOINT and OBSTACLE (raw subscriptions, so a packet that does not decode is counted,
+// not silently lost) and pushes plain structs into SPSC rings. The cycle thread drains the rings
+// and publishes pre-encoded buffers; neither side allocates in steady state.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <lcm/lcm-cpp.hpp>
+#include <semaphore>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ikinqp_common/scenario.h"
+#include "messages.h"
+#include "spsc_ring.h"
+
+namespace ikinqp::daemon {
+
+class LcmIo {
+ public:
+  enum class Channel { kState, kWaypoint, kObstacle };
+
+  // Throws std::runtime_error naming the URL when LCM cannot start.
+  LcmIo(const std::string& url, const config::LcmConfig& channels, std::vector<ArmInfo> arms);
+  ~LcmIo();
+  LcmIo(const LcmIo&) = delete;
+  LcmIo& operator=(const LcmIo&) = delete;
+
+  void start();          // the receive thread
+  void stop() noexcept;  // joins it
+
+  // Runs the receive path on one packet (the receive thread's handler; tests call it directly).
+  void on_packet(Channel channel, const void* data, int size) noexcept;
+
+  // Cycle thread.
+  bool pop_state(StateInput& out) noexcept { return states_.pop(out); }
+  bool pop_waypoint(WaypointInput& out) noexcept { return waypoints_.pop(out); }
+  bool pop_obstacle(ObstacleInput& out) noexcept { return obstacles_.pop(out); }
+  bool pop_rejection(Rejection& out) noexcept { return rejections_.pop(out); }
+  // Rejections whose text did not fit the ring (counted, reason lost).
+  std::int64_t rejections_lost() const noexcept { return lost_.load(std::memory_order_relaxed); }
+  // Lockstep: waits until a STATE arrived (true) or timeout_s passed (false) [s].
+  bool wait_state(double timeout_s) noexcept;
+
+  // Publishes already encoded bytes; false on a transport error.
+  bool publish(const std::string& channel, const std::uint8_t* data, int size) noexcept;
+
+  const config::LcmConfig& channels() const noexcept { return channels_; }
+  const Decoder& decoder() const noexcept { return decoder_; }
+  bool transport_failed() const noexcept { return failed_.load(std::memory_order_relaxed); }
+
+ private:
+  static void on_state(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmIo* self);
+  static void on_waypoint(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmIo* self);
+  static void on_obstacle(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmIo* self);
+  void reject(const Rejection& why) noexcept;
+  void receive_loop() noexcept;
+
+  config::LcmConfig channels_;
+  lcm::LCM lcm_;
+  Decoder decoder_;  // receive thread only
+  SpscRing<StateInput, 64> states_;
+  SpscRing<WaypointInput, 256> waypoints_;
+  SpscRing<ObstacleInput, 256> obstacles_;
+  SpscRing<Rejection, 64> rejections_;
+  std::atomic<std::int64_t> lost_{0};
+  std::counting_semaphore<1 << 20> state_arrived_{0};
+  std::atomic<bool> running_{false};
+  std::atomic<bool> failed_{false};
+  std::thread thread_;
+};
+
+std::int64_t monotonic_ns() noexcept;  // CLOCK_MONOTONIC [ns]
+
+}  // namespace ikinqp::daemon

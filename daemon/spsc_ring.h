@@ -1,0 +1,50 @@
+// A fixed-capacity single-producer/single-consumer ring of trivially copyable values: the receive
+// thread pushes, the cycle thread pops; neither blocks nor allocates.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <type_traits>
+
+namespace ikinqp::daemon {
+
+template <typename T, std::size_t Capacity>
+class SpscRing {
+  static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0, "capacity: a power of two");
+  static_assert(std::is_trivially_copyable_v<T>, "ring values are copied as plain data");
+
+ public:
+  static constexpr std::size_t capacity() noexcept { return Capacity; }
+
+  // Producer side. False (value not stored) when the ring is full.
+  bool push(const T& value) noexcept {
+    const std::size_t head = head_.load(std::memory_order_relaxed);
+    if (head - tail_.load(std::memory_order_acquire) == Capacity) return false;
+    slots_[head & (Capacity - 1)] = value;
+    head_.store(head + 1, std::memory_order_release);
+    return true;
+  }
+
+  // Consumer side. False when the ring is empty.
+  bool pop(T& value) noexcept {
+    const std::size_t tail = tail_.load(std::memory_order_relaxed);
+    if (head_.load(std::memory_order_acquire) == tail) return false;
+    value = slots_[tail & (Capacity - 1)];
+    tail_.store(tail + 1, std::memory_order_release);
+    return true;
+  }
+
+  // Approximate when the other side is running; exact when it is not.
+  std::size_t size() const noexcept {
+    return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire);
+  }
+
+ private:
+  std::array<T, Capacity> slots_{};
+  // Separate cache lines: the two sides write different indices.
+  alignas(64) std::atomic<std::size_t> head_{0};
+  alignas(64) std::atomic<std::size_t> tail_{0};
+};
+
+}  // namespace ikinqp::daemon

@@ -1,0 +1,346 @@
+#include "tool_options.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+#include <string_view>
+
+namespace ikinqp::tools {
+
+namespace {
+
+bool to_double(std::string_view text, double& out) {
+  const std::string s(text);  // strtod needs a terminated string
+  char* end = nullptr;
+  out = std::strtod(s.c_str(), &end);
+  return !s.empty() && end == s.c_str() + s.size() && std::isfinite(out);
+}
+
+template <typename Int>
+bool to_int(std::string_view text, Int& out) {
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), out);
+  return ec == std::errc() && ptr == text.data() + text.size();
+}
+
+// A cursor over argv that reports the first problem and stops.
+class Args {
+ public:
+  Args(int argc, const char* const* argv, std::string& error)
+      : argc_(argc), argv_(argv), error_(error) {}
+
+  bool done() const { return i_ >= argc_ || failed_; }
+  bool failed() const { return failed_; }
+  std::string_view peek() const { return argv_[i_]; }
+  std::string_view take() { return argv_[i_++]; }
+  bool fail(const std::string& why) {
+    if (!failed_) error_ = why;
+    failed_ = true;
+    return false;
+  }
+  bool word(std::string_view what, std::string& out) {
+    if (done()) return fail(std::string(what) + ": missing value");
+    out = take();
+    return true;
+  }
+  template <std::size_t N>
+  bool numbers(std::string_view what, std::array<double, N>& out) {
+    for (std::size_t k = 0; k < N; ++k) {
+      if (done()) return fail(std::string(what) + ": expected " + std::to_string(N) + " numbers");
+      const std::string_view t = take();
+      if (!to_double(t, out[k])) {
+        return fail(std::string(what) + ": '" + std::string(t) + "' is not a finite number");
+      }
+    }
+    return true;
+  }
+  bool number(std::string_view what, double& out) {
+    std::array<double, 1> v{};
+    if (!numbers(what, v)) return false;
+    out = v[0];
+    return true;
+  }
+  template <typename Int>
+  bool integer(std::string_view what, Int& out) {
+    if (done()) return fail(std::string(what) + ": missing value");
+    const std::string_view t = take();
+    if (!to_int(t, out))
+      return fail(std::string(what) + ": '" + std::string(t) + "' is not an integer");
+    return true;
+  }
+
+ private:
+  int argc_;
+  const char* const* argv_;
+  std::string& error_;
+  int i_ = 1;
+  bool failed_ = false;
+};
+
+}  // namespace
+
+const char* waypoint_usage() noexcept {
+  return "usage: ikinqp-waypoints --config SCENARIO.yaml [--lcm-url URL] [--arm NAME]\n"
+         "         [--duration T] [--count N] [--seed S]        random poses on the sphere\n"
+         "         [--pose x y z qw qx qy qz]                    one pose (one arm)\n"
+         "         [--file FILE]                                 ARM x y z qw qx qy qz T "
+         "[replace]\n"
+         "         [--append-all] [--replace]\n"
+         "  Random: one stream per arm (or --arm), N per arm (0 = until SIGINT), each sent when\n"
+         "  the previous segment is due to finish; --append-all queues them all at once.\n"
+         "  Orientation: the end-effector z axis along the outward sphere normal.\n";
+}
+
+std::optional<WaypointOptions> parse_waypoint_options(int argc, const char* const* argv,
+                                                      std::string& error) {
+  WaypointOptions o;
+  Args args(argc, argv, error);
+  while (!args.done()) {
+    const std::string_view a = args.take();
+    if (a == "--help" || a == "-h") {
+      error.clear();
+      return std::nullopt;
+    } else if (a == "--config") {
+      args.word(a, o.config);
+    } else if (a == "--lcm-url") {
+      args.word(a, o.lcm_url);
+    } else if (a == "--arm") {
+      args.word(a, o.arm);
+    } else if (a == "--duration") {
+      double t = 0.0;
+      if (args.number(a, t) && !(t > 0.0)) args.fail("--duration: expected > 0");
+      o.duration = t;
+    } else if (a == "--count") {
+      if (args.integer(a, o.count) && o.count < 0) args.fail("--count: expected >= 0");
+    } else if (a == "--seed") {
+      std::uint64_t s = 0;
+      if (args.integer(a, s)) o.seed = s;
+    } else if (a == "--pose") {
+      std::array<double, 7> p{};
+      if (args.numbers(a, p)) o.pose = p;
+    } else if (a == "--file") {
+      args.word(a, o.file);
+    } else if (a == "--append-all") {
+      o.append_all = true;
+    } else if (a == "--replace") {
+      o.replace = true;
+    } else {
+      args.fail("unknown argument '" + std::string(a) + "'");
+    }
+  }
+  if (args.failed()) return std::nullopt;
+  if (o.config.empty()) {
+    error = "--config is required";
+    return std::nullopt;
+  }
+  if (o.pose && !o.file.empty()) {
+    error = "--pose and --file exclude each other";
+    return std::nullopt;
+  }
+  if (o.pose) {
+    const auto& p = *o.pose;
+    const double norm = std::sqrt(p[3] * p[3] + p[4] * p[4] + p[5] * p[5] + p[6] * p[6]);
+    if (std::abs(norm - 1.0) > 1e-3) {
+      error = "--pose: the quaternion qw qx qy qz must be unit";
+      return std::nullopt;
+    }
+  }
+  return o;
+}
+
+std::vector<FileWaypoint> parse_waypoint_file(const std::string& text, const std::string& source) {
+  std::vector<FileWaypoint> out;
+  std::istringstream in(text);
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+    std::istringstream fields(line);
+    std::vector<std::string> f;
+    for (std::string w; fields >> w;) f.push_back(w);
+    if (f.empty()) continue;
+    const auto fail = [&](const std::string& why) {
+      return std::runtime_error(source + ":" + std::to_string(number) + ": " + why);
+    };
+    if (f.size() != 9 && f.size() != 10) {
+      throw fail("expected 'ARM x y z qw qx qy qz DURATION [replace]', got " +
+                 std::to_string(f.size()) + " fields");
+    }
+    FileWaypoint w;
+    w.arm = f[0];
+    std::array<double, 8> v{};
+    for (std::size_t k = 0; k < 8; ++k) {
+      if (!to_double(f[k + 1], v[k])) throw fail("'" + f[k + 1] + "' is not a finite number");
+    }
+    w.position = {v[0], v[1], v[2]};
+    w.orientation = {v[3], v[4], v[5], v[6]};
+    w.duration = v[7];
+    if (!(w.duration > 0.0)) throw fail("duration must be > 0");
+    const double norm = std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]);
+    if (std::abs(norm - 1.0) > 1e-3) throw fail("the quaternion must be unit");
+    if (f.size() == 10) {
+      if (f[9] != "replace" && f[9] != "append")
+        throw fail("'" + f[9] + "': expected replace or append");
+      w.replace = f[9] == "replace";
+    }
+    out.push_back(w);
+  }
+  return out;
+}
+
+const char* obstacle_usage() noexcept {
+  return "usage: ikinqp-obstacles --config SCENARIO.yaml [--lcm-url URL] COMMAND\n"
+         "  add ID sphere R | capsule R HALF_LEN | cylinder R HALF_LEN | box HX HY HZ\n"
+         "      --at x y z [--quat qw qx qy qz] [--velocity vx vy vz]\n"
+         "  move ID --at x y z [--quat qw qx qy qz] [--velocity vx vy vz]\n"
+         "  remove ID\n"
+         "  attach ID ARM LINK           fix to the link at its current relative pose\n"
+         "  detach ID                    release into the world, at rest\n"
+         "  clear                        remove every runtime obstacle\n"
+         "  sweep ID R --from x y z --to x y z [--speed V] [--rate HZ] [--passes N]\n"
+         "      add a sphere of radius R at FROM and move it to TO at V m/s (default 0.1),\n"
+         "      N passes back and forth (default 1), MOVE at HZ (default 50)\n"
+         "  Sizes and positions in metres, world frame; the quaternion is (w, x, y, z).\n";
+}
+
+std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* const* argv,
+                                                      std::string& error) {
+  using O = ikinqp::obstacle_t;
+  ObstacleOptions o;
+  O& m = o.message;
+  m.utime = 0;
+  m.id = 0;
+  m.action = O::CLEAR;
+  m.shape = O::SPHERE;
+  for (double& x : m.position) x = 0.0;
+  for (double& x : m.velocity) x = 0.0;
+  for (double& x : m.size) x = 0.0;
+  m.orientation[0] = 1.0;
+  m.orientation[1] = m.orientation[2] = m.orientation[3] = 0.0;
+
+  Args args(argc, argv, error);
+  std::string command;
+  bool have_at = false;
+  bool have_to = false;  // sweep
+  // Options common to several commands, anywhere after the command.
+  const auto pose_option = [&](std::string_view a) {
+    std::array<double, 3> v3{};
+    std::array<double, 4> v4{};
+    if (a == "--at") {
+      if (args.numbers(a, v3)) {
+        for (int k = 0; k < 3; ++k) m.position[k] = v3[static_cast<std::size_t>(k)];
+      }
+      have_at = true;
+    } else if (a == "--quat") {
+      if (args.numbers(a, v4)) {
+        for (int k = 0; k < 4; ++k) m.orientation[k] = v4[static_cast<std::size_t>(k)];
+      }
+    } else if (a == "--velocity") {
+      if (args.numbers(a, v3)) {
+        for (int k = 0; k < 3; ++k) m.velocity[k] = v3[static_cast<std::size_t>(k)];
+      }
+    } else {
+      return false;
+    }
+    return true;
+  };
+
+  while (!args.done()) {
+    const std::string_view a = args.take();
+    if (a == "--help" || a == "-h") {
+      error.clear();
+      return std::nullopt;
+    } else if (a == "--config") {
+      args.word(a, o.config);
+    } else if (a == "--lcm-url") {
+      args.word(a, o.lcm_url);
+    } else if (!command.empty()) {
+      if (command == "sweep" && (a == "--from" || a == "--to")) {
+        args.numbers(a, a == "--from" ? o.sweep->from : o.sweep->to);
+        (a == "--from" ? have_at : have_to) = true;
+      } else if (command == "sweep" && a == "--speed") {
+        if (args.number(a, o.sweep->speed) && !(o.sweep->speed > 0.0))
+          args.fail("--speed: expected > 0");
+      } else if (command == "sweep" && a == "--rate") {
+        if (args.number(a, o.sweep->rate) && !(o.sweep->rate > 0.0))
+          args.fail("--rate: expected > 0");
+      } else if (command == "sweep" && a == "--passes") {
+        if (args.integer(a, o.sweep->passes) && o.sweep->passes < 1)
+          args.fail("--passes: expected >= 1");
+      } else if ((command == "add" || command == "move") && pose_option(a)) {
+      } else {
+        args.fail(command + ": unexpected argument '" + std::string(a) + "'");
+      }
+    } else {
+      command = a;
+      if (command != "clear" && !args.integer("obstacle id", m.id)) break;
+      if (command != "clear" && m.id < 0) args.fail("obstacle id: expected >= 0");
+      if (command == "add") {
+        m.action = O::ADD;
+        std::string shape;
+        if (!args.word("shape", shape)) break;
+        int sizes = 0;
+        if (shape == "sphere") {
+          m.shape = O::SPHERE, sizes = 1;
+        } else if (shape == "capsule") {
+          m.shape = O::CAPSULE, sizes = 2;
+        } else if (shape == "cylinder") {
+          m.shape = O::CYLINDER, sizes = 2;
+        } else if (shape == "box") {
+          m.shape = O::BOX, sizes = 3;
+        } else {
+          args.fail("unknown shape '" + shape + "' (sphere, capsule, cylinder, box)");
+          break;
+        }
+        for (int k = 0; k < sizes; ++k) {
+          if (args.number("size", m.size[k]) && m.size[k] < 0.0) args.fail("sizes must be >= 0");
+        }
+      } else if (command == "move") {
+        m.action = O::MOVE;
+      } else if (command == "remove") {
+        m.action = O::REMOVE;
+      } else if (command == "attach") {
+        m.action = O::ATTACH;
+        args.word("arm", m.arm) && args.word("link", m.link);
+      } else if (command == "detach") {
+        m.action = O::DETACH;
+      } else if (command == "clear") {
+        m.action = O::CLEAR;
+      } else if (command == "sweep") {
+        m.action = O::ADD;
+        m.shape = O::SPHERE;
+        o.sweep = Sweep{};
+        if (args.number("radius", m.size[0]) && !(m.size[0] > 0.0))
+          args.fail("radius: expected > 0");
+      } else {
+        args.fail("unknown command '" + command + "'");
+      }
+    }
+  }
+  if (args.failed()) return std::nullopt;
+  if (o.config.empty()) {
+    error = "--config is required";
+    return std::nullopt;
+  }
+  if (command.empty()) {
+    error = "no command (add, move, remove, attach, detach, clear, sweep)";
+    return std::nullopt;
+  }
+  if ((command == "add" || command == "move" || command == "sweep") &&
+      (!have_at || (command == "sweep" && !have_to))) {
+    error =
+        command + (command == "sweep" ? ": --from and --to are required" : ": --at is required");
+    return std::nullopt;
+  }
+  if (o.sweep) {
+    for (int k = 0; k < 3; ++k) m.position[k] = o.sweep->from[static_cast<std::size_t>(k)];
+  }
+  const double* q = m.orientation;
+  if (std::abs(std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) - 1.0) > 1e-3) {
+    error = "--quat: expected a unit quaternion";
+    return std::nullopt;
+  }
+  return o;
+}
+
+}  // namespace ikinqp::tools
