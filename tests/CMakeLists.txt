@@ -32,3 +32,4 @@ endforeach()
 
 add_subdirectory(process)
 add_subdirectory(sim)
+add_subdirectory(daemon)
