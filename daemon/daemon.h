@@ -1,0 +1,95 @@
+// The daemon's cycle: a thin adapter between LCM and ikinqp::Controller, run as
+// read(); update(); write(); once per period (real time) or once per STATE (lockstep).
+// Set-up (the constructor) allocates and throws; read, update and write are noexcept and do not
+// allocate (except with --dump-qp, a debug switch).
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <fstream>
+#include <ikinqp/command_t.hpp>
+#include <ikinqp/status_t.hpp>
+#include <memory>
+#include <vector>
+
+#include "ikinqp/controller.h"
+#include "ikinqp_common/scenario.h"
+#include "lcm_io.h"
+#include "options.h"
+#include "realtime.h"
+
+namespace ikinqp::daemon {
+
+// Set-up errors: the message names what and where (exit code 2).
+class SetupError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class Daemon {
+ public:
+  // Loads nothing itself: the scenario is already read. Throws SetupError.
+  Daemon(const config::Scenario& scenario, const Options& options);
+  ~Daemon();
+
+  void read() noexcept;    // drains the receive rings: STATE, waypoints, obstacles, rejections
+  void update() noexcept;  // one controller cycle, or hold / no-op when the state is stale / absent
+  void write() noexcept;   // COMMAND (once a STATE arrived) and STATUS
+
+  // The loop until SIGINT/SIGTERM (request_stop) or options.cycles cycles. Returns the exit code.
+  int run() noexcept;
+  static void request_stop() noexcept;
+
+  LcmIo& io() noexcept { return *io_; }
+  Controller& controller() noexcept { return *controller_; }
+  const ikinqp::command_t& command() const noexcept { return command_; }
+  const ikinqp::status_t& status() const noexcept { return status_; }
+  bool lockstep() const noexcept { return lockstep_; }
+
+ private:
+  void apply_obstacle(const ObstacleInput& o) noexcept;
+  void reject(std::string_view reason) noexcept;
+  void fill_command() noexcept;
+  void fill_status() noexcept;
+  template <typename Message>
+  void publish(const std::string& channel, const Message& msg) noexcept;
+  void run_lockstep() noexcept;
+  void run_realtime() noexcept;
+  void watchdog() noexcept;
+
+  config::Scenario scenario_;
+  Options options_;
+  bool lockstep_ = false;
+  std::unique_ptr<Controller> controller_;
+  std::unique_ptr<LcmIo> io_;
+  Pacer pacer_;
+
+  // Cycle state.
+  bool started_ = false;      // a STATE arrived and the controller was reset from it
+  bool new_state_ = false;    // read() saw a STATE step not cycled on yet (lockstep)
+  bool stale_ = false;        // in a stale-state episode
+  std::int64_t cycle_ = 0;    // cycles run (update calls)
+  StateInput state_;          // newest STATE
+  std::int64_t cycled_step_ = -1;  // STATE step of the last update
+  std::int64_t rejected_ = 0;
+  std::int64_t lost_seen_ = 0;  // LcmIo::rejections_lost() already counted
+  std::array<char, kReasonSize> last_rejection_{};
+  CycleOutcome outcome_ = CycleOutcome::kOk;
+  std::int8_t status_outcome_ = ikinqp::status_t::NO_STATE;
+  const char* reason_ = "";
+  double state_age_ = -1.0;   // [s]; -1 before the first STATE
+  Eigen::VectorXd q_measured_;
+
+  // Preallocated messages and their encoding buffers.
+  ikinqp::command_t command_;
+  ikinqp::status_t status_;
+  std::vector<std::uint8_t> buffer_;
+  std::int64_t publish_failures_ = 0;
+
+  std::ofstream dump_;
+  std::int64_t watchdog_interval_ns_ = 0;  // 0: not under a systemd watchdog
+  std::int64_t watchdog_last_ns_ = 0;
+};
+
+}  // namespace ikinqp::daemon
