@@ -34,9 +34,12 @@ void assign_bounded(std::string& out, const char* text) noexcept {
 
 std::int8_t to_status(CycleOutcome outcome) noexcept {
   switch (outcome) {
-    case CycleOutcome::kOk: return ikinqp::status_t::OK;
-    case CycleOutcome::kSoftened: return ikinqp::status_t::SOFTENED;
-    case CycleOutcome::kHeld: return ikinqp::status_t::HELD;
+    case CycleOutcome::kOk:
+      return ikinqp::status_t::OK;
+    case CycleOutcome::kSoftened:
+      return ikinqp::status_t::SOFTENED;
+    case CycleOutcome::kHeld:
+      return ikinqp::status_t::HELD;
   }
   return ikinqp::status_t::HELD;
 }
@@ -56,7 +59,9 @@ std::vector<ArmInfo> arm_infos(const Controller& c) {
 
 }  // namespace
 
-void Daemon::request_stop() noexcept { g_stop.store(true); }
+void Daemon::request_stop() noexcept {
+  g_stop.store(true);
+}
 
 Daemon::Daemon(const config::Scenario& scenario, const Options& options)
     : scenario_(scenario),
@@ -64,7 +69,8 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
       lockstep_(options.lockstep || scenario.daemon.lockstep),
       pacer_(1.0 / scenario.rate) {
   const std::string& where = scenario_.path;
-  if (options_.paper_mode) scenario_.controller = ControllerSettings::paper_mode(scenario_.controller);
+  if (options_.paper_mode)
+    scenario_.controller = ControllerSettings::paper_mode(scenario_.controller);
   if (!options_.dump_qp.empty()) scenario_.controller.dump_qp = options_.dump_qp;
   try {
     controller_ = config::make_controller(scenario_);
@@ -88,6 +94,8 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
 
   const int arms = controller_->num_arms();
   q_measured_ = Eigen::VectorXd::Zero(controller_->dof());
+  obstacle_ids_.assign(
+      static_cast<std::size_t>(std::max(0, scenario_.controller.obstacle_capacity)), ObstacleId{});
 
   command_.utime = 0;
   command_.cycle = 0;
@@ -112,8 +120,8 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
   for (std::string* s : {&status_.reason, &status_.min_pair, &status_.last_rejection}) {
     s->assign(kStringCapacity, 'x');
   }
-  buffer_.resize(static_cast<std::size_t>(
-      std::max(status_.getEncodedSize(), command_.getEncodedSize())));
+  buffer_.resize(
+      static_cast<std::size_t>(std::max(status_.getEncodedSize(), command_.getEncodedSize())));
   for (std::string* s : {&status_.reason, &status_.min_pair, &status_.last_rejection}) s->clear();
 
   std::uint64_t usec = 0;
@@ -169,8 +177,8 @@ void Daemon::read() noexcept {
     while (io_->pop_waypoint(w)) {
       Waypoint wp;
       wp.position = Eigen::Vector3d(w.position[0], w.position[1], w.position[2]);
-      wp.orientation =
-          Eigen::Quaterniond(w.orientation[0], w.orientation[1], w.orientation[2], w.orientation[3]);
+      wp.orientation = Eigen::Quaterniond(w.orientation[0], w.orientation[1], w.orientation[2],
+                                          w.orientation[3]);
       wp.duration = w.duration;
       wp.replace = w.replace;
       wp.id = w.id;
@@ -184,6 +192,76 @@ void Daemon::read() noexcept {
   }
   ObstacleInput o;
   while (io_->pop_obstacle(o)) apply_obstacle(o);
+}
+
+Daemon::ObstacleId* Daemon::find_obstacle(int sender) noexcept {
+  for (ObstacleId& e : obstacle_ids_) {
+    if (e.sender == sender) return &e;
+  }
+  return nullptr;
+}
+
+void Daemon::apply_obstacle(const ObstacleInput& o) noexcept {
+  using O = ikinqp::obstacle_t;
+  CollisionWorld& world = controller_->collision_world();
+  const Eigen::Isometry3d pose =
+      Eigen::Translation3d(o.position[0], o.position[1], o.position[2]) *
+      Eigen::Quaterniond(o.orientation[0], o.orientation[1], o.orientation[2], o.orientation[3]);
+  const Eigen::Vector3d velocity(o.velocity[0], o.velocity[1], o.velocity[2]);
+  ObstacleId* known = find_obstacle(o.id);
+  ObstacleStatus result = ObstacleStatus::kOk;
+  if (o.action == O::CLEAR) {
+    for (ObstacleId& e : obstacle_ids_) {
+      if (e.sender >= 0) world.remove_obstacle(e.world);
+      e = ObstacleId{};
+    }
+    return;
+  }
+  if (o.action == O::ADD) {
+    // ADD of an id in use replaces that obstacle: a sender may repeat its ADD safely.
+    if (known != nullptr) {
+      world.remove_obstacle(known->world);
+      *known = ObstacleId{};
+    }
+    ObstacleId* slot = find_obstacle(-1);
+    const Eigen::Isometry3d at_origin = Eigen::Isometry3d::Identity();
+    Shape shape;
+    switch (o.shape) {
+      case O::SPHERE:
+        shape = Shape::sphere(Eigen::Vector3d::Zero(), o.size[0]);
+        break;
+      case O::CAPSULE:
+        shape = Shape::capsule(Eigen::Vector3d(0, 0, -o.size[1]), Eigen::Vector3d(0, 0, o.size[1]),
+                               o.size[0]);
+        break;
+      case O::BOX:
+        shape = Shape::box(at_origin, Eigen::Vector3d(o.size[0], o.size[1], o.size[2]));
+        break;
+      default:
+        shape = Shape::cylinder(at_origin, o.size[0], o.size[1]);
+        break;
+    }
+    int id = -1;
+    result =
+        slot == nullptr ? ObstacleStatus::kFull : world.add_obstacle(shape, pose, velocity, id);
+    if (result == ObstacleStatus::kOk) *slot = ObstacleId{o.id, id};
+  } else if (known == nullptr) {
+    result = ObstacleStatus::kUnknownId;
+  } else if (o.action == O::MOVE) {
+    result = world.move_obstacle(known->world, pose, velocity);
+  } else if (o.action == O::REMOVE) {
+    result = world.remove_obstacle(known->world);
+    *known = ObstacleId{};
+  } else if (o.action == O::ATTACH) {
+    result = world.attach_obstacle(known->world, o.arm, o.link);
+  } else if (o.action == O::DETACH) {
+    result = world.detach_obstacle(known->world);
+  }
+  if (result != ObstacleStatus::kOk) {
+    Rejection why;
+    set_reason(why, "OBSTACLE %d: %s", o.id, obstacle_status_name(result));
+    reject(why.view());
+  }
 }
 
 void Daemon::update() noexcept {

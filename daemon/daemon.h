@@ -48,7 +48,14 @@ class Daemon {
   bool lockstep() const noexcept { return lockstep_; }
 
  private:
+  // Sender's obstacle id -> collision-world id; one entry per obstacle slot, -1 = free.
+  struct ObstacleId {
+    int sender = -1;
+    int world = -1;
+  };
+
   void apply_obstacle(const ObstacleInput& o) noexcept;
+  ObstacleId* find_obstacle(int sender) noexcept;
   void reject(std::string_view reason) noexcept;
   void fill_command() noexcept;
   void fill_status() noexcept;
@@ -66,11 +73,11 @@ class Daemon {
   Pacer pacer_;
 
   // Cycle state.
-  bool started_ = false;      // a STATE arrived and the controller was reset from it
-  bool new_state_ = false;    // read() saw a STATE step not cycled on yet (lockstep)
-  bool stale_ = false;        // in a stale-state episode
-  std::int64_t cycle_ = 0;    // cycles run (update calls)
-  StateInput state_;          // newest STATE
+  bool started_ = false;           // a STATE arrived and the controller was reset from it
+  bool new_state_ = false;         // read() saw a STATE step not cycled on yet (lockstep)
+  bool stale_ = false;             // in a stale-state episode
+  std::int64_t cycle_ = 0;         // cycles run (update calls)
+  StateInput state_;               // newest STATE
   std::int64_t cycled_step_ = -1;  // STATE step of the last update
   std::int64_t rejected_ = 0;
   std::int64_t lost_seen_ = 0;  // LcmIo::rejections_lost() already counted
@@ -78,8 +85,9 @@ class Daemon {
   CycleOutcome outcome_ = CycleOutcome::kOk;
   std::int8_t status_outcome_ = ikinqp::status_t::NO_STATE;
   const char* reason_ = "";
-  double state_age_ = -1.0;   // [s]; -1 before the first STATE
+  double state_age_ = -1.0;  // [s]; -1 before the first STATE
   Eigen::VectorXd q_measured_;
+  std::vector<ObstacleId> obstacle_ids_;
 
   // Preallocated messages and their encoding buffers.
   ikinqp::command_t command_;

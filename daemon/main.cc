@@ -7,7 +7,9 @@
 
 namespace {
 
-void on_signal(int) { ikinqp::daemon::Daemon::request_stop(); }
+void on_signal(int) {
+  ikinqp::daemon::Daemon::request_stop();
+}
 
 }  // namespace
 
