@@ -11,3 +11,34 @@ target_include_directories(daemon_ring_test PRIVATE ${PROJECT_SOURCE_DIR}/daemon
 ikinqp_daemon_test(messages_test ikinqp_daemon_io)
 ikinqp_daemon_test(options_test ikinqp_daemon_io ikinqp_tools)
 ikinqp_daemon_test(sphere_waypoints_test ikinqp_tools)
+
+# Tests of the whole daemon: only once the controller is there.
+if(TARGET ikinqp_daemon)
+  add_executable(daemon_alloc_test alloc_test.cc)
+  target_link_libraries(daemon_alloc_test PRIVATE ikinqp_daemon GTest::gtest_main ikinqp_warnings)
+  target_compile_definitions(daemon_alloc_test PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # GLib's slice allocator hands out memory in batches; plain malloc makes LCM's cost countable.
+  gtest_discover_tests(daemon_alloc_test DISCOVERY_MODE PRE_TEST TEST_PREFIX daemon.
+    PROPERTIES ENVIRONMENT "G_SLICE=always-malloc")
+endif()
+
+# Process tests: the daemon and the sim in lockstep as services, the driver checking STATUS and
+# STATE, all inside a private network namespace (never multicast on the host's).
+if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
+  set(daemon_netns_run ${PROJECT_SOURCE_DIR}/tests/process/netns-run)
+  set(daemon_test_url "udpm://239.255.76.67:7667?ttl=0")
+  add_executable(daemon_driver daemon_driver.cc)
+  target_link_libraries(daemon_driver PRIVATE ikinqp_geom ikinqp_common ikinqp_lcmtypes ikinqp_warnings)
+  foreach(mode reach reject)
+    set(config ${PROJECT_SOURCE_DIR}/config/scenario2_sphere.yaml)
+    set(driver_args ${config} ${daemon_test_url})
+    if(mode STREQUAL reach)
+      list(APPEND driver_args $<TARGET_FILE:ikinqp-waypoints>)
+    endif()
+    add_test(NAME process.daemon_${mode}
+      COMMAND ${daemon_netns_run} --timeout 150
+        --service "$<TARGET_FILE:ikinqp-sim> --config ${config} --lockstep --lcm-url '${daemon_test_url}'"
+        --service "$<TARGET_FILE:ikinqp-daemon> --config ${config} --lockstep --lcm-url '${daemon_test_url}'"
+        -- $<TARGET_FILE:daemon_driver> ${mode} ${driver_args})
+  endforeach()
+endif()

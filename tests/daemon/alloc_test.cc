@@ -1,0 +1,175 @@
+// The daemon's cycle does not allocate: every malloc of the test thread is counted (glibc's
+// allocator is interposed) while read(), update() and write() run on memq://, with STATE,
+// waypoints and obstacles arriving. Publishing through memq:// allocates inside LCM (it queues a
+// copy); write() is allowed exactly what two bare publishes of the same sizes cost.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <ikinqp/obstacle_t.hpp>
+#include <ikinqp/state_t.hpp>
+#include <ikinqp/waypoint_t.hpp>
+#include <vector>
+
+#include "daemon.h"
+#include "ikinqp_common/scenario.h"
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+}
+
+namespace {
+thread_local bool t_counting = false;
+thread_local long t_allocations = 0;
+void count() noexcept {
+  if (t_counting) ++t_allocations;
+}
+}  // namespace
+
+// operator new goes through malloc, so these catch C++, Eigen and C allocations alike.
+extern "C" void* malloc(std::size_t n) {
+  count();
+  return __libc_malloc(n);
+}
+extern "C" void* calloc(std::size_t n, std::size_t size) {
+  count();
+  return __libc_calloc(n, size);
+}
+extern "C" void* realloc(void* p, std::size_t n) {
+  count();
+  return __libc_realloc(p, n);
+}
+extern "C" void* memalign(std::size_t alignment, std::size_t n) {
+  count();
+  return __libc_memalign(alignment, n);
+}
+extern "C" void* aligned_alloc(std::size_t alignment, std::size_t n) {
+  count();
+  return __libc_memalign(alignment, n);
+}
+extern "C" int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
+  count();
+  *out = __libc_memalign(alignment, n);
+  return *out == nullptr ? 12 /* ENOMEM */ : 0;
+}
+
+namespace ikinqp::daemon {
+namespace {
+
+struct Counter {
+  explicit Counter(long& out) : out_(out) {
+    t_allocations = 0;
+    t_counting = true;
+  }
+  ~Counter() {
+    t_counting = false;
+    out_ += t_allocations;
+  }
+  long& out_;
+};
+
+template <typename Message>
+std::vector<std::uint8_t> encode(const Message& m) {
+  std::vector<std::uint8_t> b(static_cast<std::size_t>(m.getEncodedSize()));
+  m.encode(b.data(), 0, static_cast<int>(b.size()));
+  return b;
+}
+
+TEST(DaemonCycle, DoesNotAllocate) {
+  const config::Scenario sc =
+      config::load_scenario(std::string(IKINQP_SOURCE_DIR) + "/config/scenario2_sphere.yaml");
+  Options o;
+  o.config = sc.path;
+  o.lockstep = true;
+  o.lcm_url = "memq://";
+  Daemon d(sc, o);
+  const config::ArmConfig& arm = sc.arms.front();
+
+  ikinqp::state_t state;
+  state.utime = 0;
+  state.command_cycle = -1;
+  state.num_arms = 1;
+  state.arms.resize(1);
+  state.arms[0].name = arm.name;
+  state.arms[0].dof = static_cast<int>(arm.q_init.size());
+  state.arms[0].q = arm.q_init;
+  state.arms[0].qd.assign(arm.q_init.size(), 0.0);
+  state.arms[0].tau.assign(arm.q_init.size(), 0.0);
+  state.num_contacts = 0;
+  state.contact_steps = 0;
+  state.holding = false;
+
+  ikinqp::waypoint_t wp;
+  wp.utime = 0;
+  wp.arm = arm.name;
+  wp.orientation[0] = 1.0, wp.orientation[1] = wp.orientation[2] = wp.orientation[3] = 0.0;
+  wp.duration = 0.2;
+  wp.mode = ikinqp::waypoint_t::APPEND;
+
+  ikinqp::obstacle_t ob;
+  ob.utime = 0;
+  ob.id = 5;
+  ob.shape = ikinqp::obstacle_t::SPHERE;
+  ob.orientation[0] = 1.0, ob.orientation[1] = ob.orientation[2] = ob.orientation[3] = 0.0;
+  for (int k = 0; k < 3; ++k) ob.velocity[k] = ob.size[k] = 0.0;
+  ob.size[0] = 0.05;
+
+  long read_update = 0, writes = 0, bare = 0;
+  constexpr int kCycles = 3000;
+  for (int c = 0; c < kCycles; ++c) {
+    // The receive path (normally the receive thread; allowed to allocate) feeds the rings.
+    state.step = c;
+    state.utime = 1000 * c;
+    const auto sb = encode(state);
+    d.io().on_packet(LcmIo::Channel::kState, sb.data(), static_cast<int>(sb.size()));
+    if (c % 100 == 1) {
+      wp.id = c;
+      wp.position[0] = 0.45 + 0.001 * (c % 7), wp.position[1] = 0.1, wp.position[2] = 0.45;
+      const auto wb = encode(wp);
+      d.io().on_packet(LcmIo::Channel::kWaypoint, wb.data(), static_cast<int>(wb.size()));
+      wp.arm = "nobody";  // and a rejected one, every time
+      const auto bad = encode(wp);
+      wp.arm = arm.name;
+      d.io().on_packet(LcmIo::Channel::kWaypoint, bad.data(), static_cast<int>(bad.size()));
+    }
+    if (c % 250 == 3) {
+      ob.action = c % 500 == 3 ? ikinqp::obstacle_t::ADD : ikinqp::obstacle_t::MOVE;
+      ob.position[0] = 0.8, ob.position[1] = -0.5 + 1e-4 * c, ob.position[2] = 0.3;
+      const auto obb = encode(ob);
+      d.io().on_packet(LcmIo::Channel::kObstacle, obb.data(), static_cast<int>(obb.size()));
+    }
+    if (c == 0) {  // the first cycle sizes what it sizes: count from the second on
+      d.read();
+      d.update();
+      d.write();
+      continue;
+    }
+    {
+      Counter n(read_update);
+      d.read();
+      d.update();
+    }
+    {
+      Counter n(writes);
+      d.write();
+    }
+  }
+  // What two bare memq publishes of the same sizes cost, over as many cycles.
+  std::vector<std::uint8_t> command = encode(d.command());
+  std::vector<std::uint8_t> status = encode(d.status());
+  for (int c = 1; c < kCycles; ++c) {
+    Counter n(bare);
+    d.io().publish(sc.lcm.command_channel, command.data(), static_cast<int>(command.size()));
+    d.io().publish(sc.lcm.status_channel, status.data(), static_cast<int>(status.size()));
+  }
+  EXPECT_EQ(d.status().outcome, ikinqp::status_t::OK) << d.status().reason;
+  EXPECT_GT(d.status().rejected_inputs, 0);
+  EXPECT_EQ(d.status().cycle, kCycles);
+  EXPECT_EQ(read_update, 0) << "read() + update() allocated";
+  EXPECT_EQ(writes, bare) << "write() allocated beyond what LCM's memq transport does";
+}
+
+}  // namespace
+}  // namespace ikinqp::daemon
