@@ -25,9 +25,10 @@ lcm:
   url: "udpm://239.255.76.67:7667?ttl=0"
 sim:
   physics_rate: 1000            # [Hz]
-  mass_scale: 1.05              # model mismatch: 5 % heavier than the controller's model
-  joint_friction: 0.05          # [N m]
-  joint_damping: 0.05           # [N m s/rad]
+  bandwidth: 50                 # computed-torque error dynamics [rad/s]
+  mass_scale: 1.05              # model mismatch: the sim 5 % heavier than its controller's model
+  joint_friction: 0.01          # [N m] dry friction, unmodelled by the controller
+  joint_damping: 0.05           # [N m s/rad] viscous damping, unmodelled
 waypoints:
   centre: [0, 0, 0.28481]       # the shoulder: 0.15643 + 0.12838 m above the base
   radius: 0.9

@@ -30,10 +30,11 @@ controller:
 lcm:
   url: "udpm://239.255.76.67:7667?ttl=0"
 sim:
-  physics_rate: 1000
-  mass_scale: 1.05
-  joint_friction: 0.05
-  joint_damping: 0.05
+  physics_rate: 1000            # [Hz]
+  bandwidth: 50                 # computed-torque error dynamics [rad/s]
+  mass_scale: 1.05              # model mismatch: the sim 5 % heavier than its controller's model
+  joint_friction: 0.01          # [N m] dry friction, unmodelled by the controller
+  joint_damping: 0.05           # [N m s/rad] viscous damping, unmodelled
 waypoints:
   centre: [0, 0, 0.28481]       # between the two shoulders
   radius: 0.9

@@ -50,16 +50,17 @@ class Hold : public ::testing::TestWithParam<const char*> {};
 // The shipped mismatch (5 % heavier plant than the controller's model) leaves a steady error
 // e = M^-1 (g_plant - g_nominal) / bandwidth^2: at the default 30 rad/s that is 0.89 mrad on
 // joint 4 at home, so 0.5 mrad needs a bandwidth of at least 40 rad/s. Both are pinned here.
-TEST_P(Hold, AtDefaultBandwidthErrorIsTheMismatchSag) {
-  const config::Scenario sc = scenario(GetParam());
-  ASSERT_DOUBLE_EQ(sc.sim.bandwidth, 30.0);
-  EXPECT_LT(hold_error(sc), 1.0e-3);
+TEST_P(Hold, WithinHalfMilliradianAgainstGravityFor5s) {
+  const config::Scenario sc = scenario(GetParam());  // the shipped mismatch and bandwidth
+  EXPECT_LT(hold_error(sc), 0.5e-3);
 }
 
-TEST_P(Hold, WithinHalfMilliradianAgainstGravityFor5sAtBandwidth50) {
+// The mismatch sag goes as 1 / bandwidth^2: the shipped 50 rad/s is what keeps it under 0.5 mrad.
+TEST_P(Hold, SagGrowsAtLowerBandwidth) {
   config::Scenario sc = scenario(GetParam());
-  sc.sim.bandwidth = 50.0;
-  EXPECT_LT(hold_error(sc), 0.5e-3);
+  const double shipped = hold_error(sc);
+  sc.sim.bandwidth = 30.0;
+  EXPECT_GT(hold_error(sc), 2.0 * shipped);
 }
 
 TEST(Hold, ExactWithoutMismatch) {
