@@ -10,7 +10,7 @@
 // (witness points from the simplex) while separated and EPA (fixed buffers, no heap) when they
 // overlap, with libccd's MPR as the fallback should EPA degenerate. Sphere and
 // capsule against box or cylinder run GJK on the core point or segment and subtract the radius, so
-// they fall back to MPR only when the core itself touches the other shape.
+// they need EPA only when the core itself touches the other shape.
 #pragma once
 
 #include <Eigen/Core>
