@@ -10,7 +10,7 @@ target_link_libraries(ikinqp_daemon_io
 if(TARGET ikinqp_setup AND EXISTS ${PROJECT_SOURCE_DIR}/include/ikinqp/collision.h)
   add_library(ikinqp_daemon STATIC daemon.cc)
   target_link_libraries(ikinqp_daemon
-    PUBLIC ikinqp_daemon_io ikinqp_setup PRIVATE ikinqp_warnings)
+    PUBLIC ikinqp_daemon_io ikinqp_setup PRIVATE PkgConfig::SYSTEMD ikinqp_warnings)
   add_executable(ikinqp-daemon main.cc)
-  target_link_libraries(ikinqp-daemon PRIVATE ikinqp_daemon PkgConfig::SYSTEMD ikinqp_warnings)
+  target_link_libraries(ikinqp-daemon PRIVATE ikinqp_daemon ikinqp_warnings)
 endif()

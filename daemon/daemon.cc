@@ -265,6 +265,7 @@ void Daemon::apply_obstacle(const ObstacleInput& o) noexcept {
 }
 
 void Daemon::update() noexcept {
+  ++updates_;
   reason_ = "";
   if (!started_) {
     status_outcome_ = ikinqp::status_t::NO_STATE;
@@ -393,7 +394,7 @@ void Daemon::watchdog() noexcept {
 
 void Daemon::run_lockstep() noexcept {
   while (!g_stop.load(std::memory_order_relaxed) && !io_->transport_failed() &&
-         (options_.cycles == 0 || cycle_ < options_.cycles)) {
+         (options_.cycles == 0 || updates_ < options_.cycles)) {
     watchdog();
     const bool woke = io_->wait_state(0.1);
     read();
@@ -418,7 +419,7 @@ void Daemon::run_lockstep() noexcept {
 void Daemon::run_realtime() noexcept {
   pacer_.start();
   while (!g_stop.load(std::memory_order_relaxed) && !io_->transport_failed() &&
-         (options_.cycles == 0 || cycle_ < options_.cycles)) {
+         (options_.cycles == 0 || updates_ < options_.cycles)) {
     read();
     update();
     write();

@@ -76,7 +76,8 @@ class Daemon {
   bool started_ = false;           // a STATE arrived and the controller was reset from it
   bool new_state_ = false;         // read() saw a STATE step not cycled on yet (lockstep)
   bool stale_ = false;             // in a stale-state episode
-  std::int64_t cycle_ = 0;         // cycles run (update calls)
+  std::int64_t cycle_ = 0;         // controller cycles run (STATUS.cycle, COMMAND.cycle)
+  std::int64_t updates_ = 0;       // update() calls, whatever they did (--cycles counts these)
   StateInput state_;               // newest STATE
   std::int64_t cycled_step_ = -1;  // STATE step of the last update
   std::int64_t rejected_ = 0;

@@ -116,7 +116,7 @@ TEST(DaemonCycle, DoesNotAllocate) {
   for (int k = 0; k < 3; ++k) ob.velocity[k] = ob.size[k] = 0.0;
   ob.size[0] = 0.05;
 
-  long read_update = 0, writes = 0, bare = 0;
+  long reads = 0, updates = 0, writes = 0, bare = 0;
   constexpr int kCycles = 3000;
   for (int c = 0; c < kCycles; ++c) {
     // The receive path (normally the receive thread; allowed to allocate) feeds the rings.
@@ -147,8 +147,11 @@ TEST(DaemonCycle, DoesNotAllocate) {
       continue;
     }
     {
-      Counter n(read_update);
+      Counter n(reads);
       d.read();
+    }
+    {
+      Counter n(updates);
       d.update();
     }
     {
@@ -164,10 +167,11 @@ TEST(DaemonCycle, DoesNotAllocate) {
     d.io().publish(sc.lcm.command_channel, command.data(), static_cast<int>(command.size()));
     d.io().publish(sc.lcm.status_channel, status.data(), static_cast<int>(status.size()));
   }
-  EXPECT_EQ(d.status().outcome, ikinqp::status_t::OK) << d.status().reason;
+  EXPECT_EQ(d.status().outcome, +ikinqp::status_t::OK) << d.status().reason;
   EXPECT_GT(d.status().rejected_inputs, 0);
   EXPECT_EQ(d.status().cycle, kCycles);
-  EXPECT_EQ(read_update, 0) << "read() + update() allocated";
+  EXPECT_EQ(reads, 0) << "read() allocated";
+  EXPECT_EQ(updates, 0) << "update() (the controller's cycle) allocated";
   EXPECT_EQ(writes, bare) << "write() allocated beyond what LCM's memq transport does";
 }
 

@@ -36,6 +36,7 @@ struct Watch {
   std::int64_t statuses = 0;
   std::int64_t not_ok = 0;  // STATUS after the first STATE with an outcome other than OK
   std::string first_not_ok;
+  std::vector<std::string> reasons;  // distinct successive STATUS.last_rejection
 
   void on_state(const lcm::ReceiveBuffer*, const std::string&, const ikinqp::state_t* m) {
     state = *m;
@@ -43,6 +44,9 @@ struct Watch {
   void on_status(const lcm::ReceiveBuffer*, const std::string&, const ikinqp::status_t* m) {
     status = *m;
     ++statuses;
+    if (!m->last_rejection.empty() && (reasons.empty() || reasons.back() != m->last_rejection)) {
+      reasons.push_back(m->last_rejection);
+    }
     if (m->outcome != ikinqp::status_t::OK && m->outcome != ikinqp::status_t::NO_STATE) {
       if (not_ok++ == 0) first_not_ok = std::to_string(m->outcome) + " " + m->reason;
     }
@@ -154,13 +158,8 @@ int reject(const ikinqp::config::Scenario& sc, const std::string& url) {
   spin(lcm, 0.2, [] { return false; });
   lcm.publish(sc.lcm.state_channel, bytes.data(), static_cast<unsigned>(bytes.size()));
 
-  std::vector<std::string> reasons;
-  const bool counted = spin(lcm, 20.0, [&] {
-    if (reasons.empty() || reasons.back() != w.status->last_rejection) {
-      reasons.push_back(w.status->last_rejection);
-    }
-    return w.status->rejected_inputs - before >= 4;
-  });
+  const bool counted = spin(lcm, 20.0, [&] { return w.status->rejected_inputs - before >= 4; });
+  const std::vector<std::string>& reasons = w.reasons;
   for (const std::string& r : reasons)
     std::printf("daemon_driver: last_rejection: %s\n", r.c_str());
   if (!counted) return fail("STATUS did not count the four rejected inputs");
