@@ -14,7 +14,7 @@ environment:
 controller:
   d_buff: 0.02                  # [m]
   d_infl: 0.15                  # [m]
-  xi: 20                        # velocity damper [1/s]
+  xi: 100                       # velocity damper [1/s]; see README (witness switching)
   pose_gain_position: 10        # [1/s]
   pose_gain_orientation: 10     # [1/s]
   damping: 1.0e-3
@@ -30,7 +30,8 @@ sim:
   joint_friction: 0.01          # [N m] dry friction, unmodelled by the controller
   joint_damping: 0.05           # [N m s/rad] viscous damping, unmodelled
 waypoints:
-  centre: [0, 0, 0.28481]       # the shoulder: 0.15643 + 0.12838 m above the base
+  centre: [0, 0, 0]             # the base: the shoulder is 0.285 m above it, so the sphere
+                                # runs from well inside the reach (top) to beyond it (sides)
   radius: 0.9
   min_height: 0.05              # not under the floor
   duration: 15

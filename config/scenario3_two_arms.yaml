@@ -20,7 +20,7 @@ environment:
 controller:
   d_buff: 0.02
   d_infl: 0.15
-  xi: 20
+  xi: 100                       # velocity damper [1/s]; see README (witness switching)
   pose_gain_position: 10
   pose_gain_orientation: 10
   damping: 1.0e-3
@@ -36,7 +36,7 @@ sim:
   joint_friction: 0.01          # [N m] dry friction, unmodelled by the controller
   joint_damping: 0.05           # [N m s/rad] viscous damping, unmodelled
 waypoints:
-  centre: [0, 0, 0.28481]       # between the two shoulders
+  centre: [0, 0, 0]             # on the beam, between the two bases
   radius: 0.9
   duration: 15
   seed: 1

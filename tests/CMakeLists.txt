@@ -8,7 +8,7 @@ foreach(test_source ${IKINQP_UNIT_TESTS})
     target_link_libraries(${test_name} PRIVATE ikinqp_qp)
   elseif(test_name MATCHES "^(kinematics|shape|distance|collision|urdf)")
     # MuJoCo is the independent oracle for kinematics and distances.
-    target_link_libraries(${test_name} PRIVATE ikinqp_geom mujoco::mujoco)
+    target_link_libraries(${test_name} PRIVATE ikinqp_geom ikinqp_common mujoco::mujoco)
   else()
     target_link_libraries(${test_name} PRIVATE ikinqp ikinqp_common $<TARGET_NAME_IF_EXISTS:ikinqp_setup>)
   endif()

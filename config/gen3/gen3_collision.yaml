@@ -11,8 +11,11 @@
 # Pairs: parent-child links are always skipped (they meet at the joint). The pairs listed under
 # `exclude` are one link apart across a joint whose position limit keeps them apart on the real
 # arm (joint 2 for base/half-arm 1, joint 4 for the two pairs around the elbow, joint 6 for the
-# wrist); the conservative capsules touch only within a few millimetres of those limits, and the
-# joint limits are hard bounds of the QP, so these pairs would only shrink the usable range.
+# two wrist pairs); the conservative capsules touch only within a few millimetres of those limits,
+# and the joint limits are hard bounds of the QP, so these pairs would only shrink the usable
+# range. The forearm/wrist-2 pair is the extreme case: the wrist-1 link between them is 0.106 m
+# long, only 6 mm more than their radii, so their capsules are within d_buff of each other in
+# every configuration.
 robot: gen3
 links:
   base_link:
@@ -35,4 +38,5 @@ exclude:
   - [base_link, HalfArm1_Link]
   - [HalfArm1_Link, ForeArm_Link]
   - [HalfArm2_Link, SphericalWrist1_Link]
+  - [ForeArm_Link, SphericalWrist2_Link]
   - [SphericalWrist1_Link, Bracelet_Link]

@@ -116,7 +116,7 @@ TEST_F(BadScenario, MissingFile) {
 }
 
 TEST_F(BadScenario, WrongType) {
-  expect_refused(variant("  xi: 20", "  xi: fast"), {"controller.xi", "expected a number", "fast"});
+  expect_refused(variant("  xi: 100", "  xi: fast"), {"controller.xi", "expected a number", "fast"});
   expect_refused(variant("  radius: 0.9", "  radius: [0.9]"),
                  {"waypoints.radius", "expected a number"});
   expect_refused(variant("  profile: quintic", "  profile: cubic"),

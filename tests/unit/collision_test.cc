@@ -111,8 +111,8 @@ TEST(CollisionWorld, Gen3SelfPairs) {
   CollisionWorldConfig c;
   c.arms = {gen3_spec()};
   const CollisionWorld w(c);
-  // 8 capsules: 28 pairs - 7 parent-child - 4 excluded.
-  ASSERT_EQ(w.num_pairs(), 17);
+  // 8 capsules: 28 pairs - 7 parent-child - 5 excluded.
+  ASSERT_EQ(w.num_pairs(), 16);
   const ArmModel& m = w.arm(0);
   const auto spec = gen3_spec();
   for (int k = 0; k < w.num_pairs(); ++k) {
@@ -133,9 +133,9 @@ TEST(CollisionWorld, TwoArmsFloorAndSlotsPairList) {
   const CollisionWorld w(two_arm_config(2, 0.1, true));
   EXPECT_EQ(w.dof(), 14);
   EXPECT_EQ(w.dof_offset(1), 7);
-  // 19 objects (16 capsules, floor, 2 slots): 171 pairs - 22 same-arm skips - base-base -
-  // 2 base-floor = 146, of which 35 involve a slot (inactive until obstacles exist).
-  ASSERT_EQ(w.num_pairs(), 146);
+  // 19 objects (16 capsules, floor, 2 slots): 171 pairs - 24 same-arm skips - base-base -
+  // 2 base-floor = 144, of which 35 involve a slot (inactive until obstacles exist).
+  ASSERT_EQ(w.num_pairs(), 144);
   int active = 0;
   for (int k = 0; k < w.num_pairs(); ++k) {
     const PairState& p = w.pair(k);
@@ -143,7 +143,7 @@ TEST(CollisionWorld, TwoArmsFloorAndSlotsPairList) {
     ++active;
     EXPECT_FALSE(fixed_body(w, p.body_a) && fixed_body(w, p.body_b)) << k;
   }
-  EXPECT_EQ(active, 111);
+  EXPECT_EQ(active, 109);
 }
 
 TEST(CollisionWorld, BroadPhaseDropsNothingWithinInfluence) {

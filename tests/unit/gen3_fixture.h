@@ -1,6 +1,5 @@
-// Gen3 collision model for tests: the capsules and excluded pairs of
-// config/gen3/gen3_collision.yaml, copied here because the core does not read YAML. Keep the two in
-// step: a change to the yaml must be mirrored here.
+// Gen3 model for tests: the project's own URDF and collision file (config/gen3/), read with
+// the adapters' loader so the tests check exactly what the daemon and the sim use.
 #pragma once
 
 #include <fstream>
@@ -9,6 +8,7 @@
 #include <string>
 
 #include "ikinqp/collision.h"
+#include "ikinqp_common/scenario.h"
 
 namespace ikinqp::test {
 
@@ -22,23 +22,13 @@ inline std::string gen3_urdf() {
 }
 
 inline ArmCollisionSpec gen3_spec(const Eigen::Isometry3d& base = Eigen::Isometry3d::Identity()) {
-  using V = Eigen::Vector3d;
-  ArmCollisionSpec spec{
-      ArmModel::from_urdf(gen3_urdf(), "base_link", "EndEffector_Link", base), {}, {}};
-  spec.shapes = {
-      {"base_link", Shape::capsule(V(0, 0, 0.06), V(0, 0, 0.15643), 0.06)},
-      {"Shoulder_Link", Shape::capsule(V(0, 0, 0), V(0, 0.005375, -0.12838), 0.06)},
-      {"HalfArm1_Link", Shape::capsule(V(0, 0, 0), V(0, -0.21038, -0.006375), 0.06)},
-      {"HalfArm2_Link", Shape::capsule(V(0, 0, 0), V(0, 0.006375, -0.21038), 0.06)},
-      {"ForeArm_Link", Shape::capsule(V(0, 0, 0), V(0, -0.20843, -0.006375), 0.055)},
-      {"SphericalWrist1_Link", Shape::capsule(V(0, 0, 0), V(0, 0.00017505, -0.10593), 0.045)},
-      {"SphericalWrist2_Link", Shape::capsule(V(0, 0, 0), V(0, -0.10593, -0.00017505), 0.045)},
-      {"Bracelet_Link", Shape::capsule(V(0, 0, 0), V(0, 0, -0.025), 0.045)},
-  };
-  spec.excluded = {{"base_link", "HalfArm1_Link"},
-                   {"HalfArm1_Link", "ForeArm_Link"},
-                   {"HalfArm2_Link", "SphericalWrist1_Link"},
-                   {"SphericalWrist1_Link", "Bracelet_Link"}};
+  const std::string urdf = gen3_urdf();
+  const config::RobotCollision collision = config::load_collision(
+      std::string(IKINQP_SOURCE_DIR) + "/config/gen3/gen3_collision.yaml",
+      config::urdf_link_names(urdf, "gen3.urdf"));
+  ArmCollisionSpec spec{ArmModel::from_urdf(urdf, "base_link", "EndEffector_Link", base), {},
+                        collision.excluded};
+  for (const config::LinkShape& s : collision.shapes) spec.shapes.emplace_back(s.link, s.shape);
   return spec;
 }
 
