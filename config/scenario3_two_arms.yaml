@@ -38,5 +38,6 @@ sim:
 waypoints:
   centre: [0, 0, 0]             # on the beam, between the two bases
   radius: 0.9
+  min_height: 0.05              # not under the beam
   duration: 15
   seed: 1

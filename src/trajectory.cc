@@ -53,6 +53,23 @@ void time_scaling(Profile profile, double tau, double& s, double& ds) noexcept {
   }
 }
 
+Waypoint sphere_waypoint(const Eigen::Vector3d& centre, double radius,
+                         const Eigen::Vector3d& direction, double duration) noexcept {
+  const Eigen::Vector3d z = direction.normalized();
+  Eigen::Vector3d x = -Eigen::Vector3d::UnitZ() - z * (-z.z());
+  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitX() - z * z.x();
+  x.normalize();
+  Eigen::Matrix3d r;
+  r.col(0) = x;
+  r.col(1) = z.cross(x);
+  r.col(2) = z;
+  Waypoint w;
+  w.position = centre + radius * z;
+  w.orientation = Eigen::Quaterniond(r);
+  w.duration = duration;
+  return w;
+}
+
 void PoseTrajectory::reset(const Eigen::Isometry3d& pose) noexcept {
   head_ = 0;
   count_ = 0;

@@ -13,6 +13,7 @@ foreach(test_source ${IKINQP_UNIT_TESTS})
     target_link_libraries(${test_name} PRIVATE ikinqp ikinqp_common $<TARGET_NAME_IF_EXISTS:ikinqp_setup>)
   endif()
   target_link_libraries(${test_name} PRIVATE GTest::gtest_main ikinqp_warnings)
+  target_include_directories(${test_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   target_compile_definitions(${test_name} PRIVATE
     IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IKINQP_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${test_name} DISCOVERY_MODE PRE_TEST

@@ -4,16 +4,10 @@
 #include <cstdint>
 #include <string>
 
+#include "ikinqp/collision.h"  // GradientMode
 #include "ikinqp/trajectory.h"
 
 namespace ikinqp {
-
-enum class GradientMode : std::uint8_t {
-  kAnalytic,          // n' (Jp_A(p_a) - Jp_B(p_b)): one distance query per pair
-  kFiniteDifference,  // the paper's symmetric difference: 2 dof extra queries per pair
-};
-
-const char* to_string(GradientMode mode) noexcept;
 
 struct ControllerSettings {
   double d_buff = 0.02;                   // clearance kept between any pair [m]

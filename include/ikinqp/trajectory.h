@@ -87,6 +87,13 @@ class PoseTrajectory {
   PoseSample last_;
 };
 
+// The paper's waypoints: on a sphere (centre [m], radius [m]) in `direction` (need not be unit),
+// the end effector's z axis along the outward normal; its x axis is the direction's component
+// orthogonal to z of world -z (world x at the poles), so the orientation is a function of the
+// point.
+Waypoint sphere_waypoint(const Eigen::Vector3d& centre, double radius,
+                         const Eigen::Vector3d& direction, double duration) noexcept;
+
 // s(tau) and ds/dtau of a profile, tau clamped to [0, 1].
 void time_scaling(Profile profile, double tau, double& s, double& ds) noexcept;
 

@@ -23,11 +23,11 @@ inline std::string gen3_urdf() {
 
 inline ArmCollisionSpec gen3_spec(const Eigen::Isometry3d& base = Eigen::Isometry3d::Identity()) {
   const std::string urdf = gen3_urdf();
-  const config::RobotCollision collision = config::load_collision(
-      std::string(IKINQP_SOURCE_DIR) + "/config/gen3/gen3_collision.yaml",
-      config::urdf_link_names(urdf, "gen3.urdf"));
-  ArmCollisionSpec spec{ArmModel::from_urdf(urdf, "base_link", "EndEffector_Link", base), {},
-                        collision.excluded};
+  const config::RobotCollision collision =
+      config::load_collision(std::string(IKINQP_SOURCE_DIR) + "/config/gen3/gen3_collision.yaml",
+                             config::urdf_link_names(urdf, "gen3.urdf"));
+  ArmCollisionSpec spec{
+      ArmModel::from_urdf(urdf, "base_link", "EndEffector_Link", base), {}, collision.excluded};
   for (const config::LinkShape& s : collision.shapes) spec.shapes.emplace_back(s.link, s.shape);
   return spec;
 }

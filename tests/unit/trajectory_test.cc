@@ -196,3 +196,22 @@ TEST(PoseTrajectory, QueueFull) {
 
 }  // namespace
 }  // namespace ikinqp
+
+namespace ikinqp {
+namespace {
+
+TEST(SphereWaypoint, OnTheSphereFacingOutward) {
+  const Eigen::Vector3d centre(0.1, -0.2, 0.3);
+  for (const Eigen::Vector3d& dir : {Eigen::Vector3d(1, 2, 3), Eigen::Vector3d(0, 0, 1),
+                                     Eigen::Vector3d(0, 0, -2), Eigen::Vector3d(-1, 0, 0.01)}) {
+    const Waypoint w = sphere_waypoint(centre, 0.9, dir, 5.0);
+    EXPECT_NEAR((w.position - centre).norm(), 0.9, 1e-12);
+    const Eigen::Matrix3d r = w.orientation.toRotationMatrix();
+    EXPECT_LT((r.col(2) - dir.normalized()).norm(), 1e-12);
+    EXPECT_NEAR(w.orientation.norm(), 1.0, 1e-12);
+    EXPECT_EQ(validate(w), WaypointError::kNone);
+  }
+}
+
+}  // namespace
+}  // namespace ikinqp

@@ -1,0 +1,159 @@
+// The iKinQP controller for N arms: owns the reference state (q, v) of every arm and, each cycle,
+// builds one QP over all joint velocities (cost from the waypoint trajectories, bounds from the
+// joint limits, one row per candidate collision pair), solves it, falls back safely when it is
+// infeasible, and integrates q += v dt.
+//
+// Set-up (the constructor) allocates and may throw; everything after it is noexcept and
+// allocation-free. The caller owns the loop: reset() once, then update() every cycle.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "ikinqp/collision.h"
+#include "ikinqp/controller_settings.h"
+#include "ikinqp/kinematics.h"
+#include "ikinqp/qp_problem.h"
+#include "ikinqp/qp_solver.h"
+#include "ikinqp/shape.h"
+#include "ikinqp/trajectory.h"
+
+namespace ikinqp {
+
+// One arm as the controller is given it at set-up.
+struct ArmDescription {
+  std::string name;
+  std::string urdf_xml;
+  std::string root_link = "base_link";
+  std::string tip_link = "EndEffector_Link";
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();     // root link in the world [m]
+  std::vector<std::pair<std::string, Shape>> shapes;          // (link, shape in the link frame)
+  std::vector<std::pair<std::string, std::string>> excluded;  // never-colliding link pairs
+  std::vector<double> q_posture;  // posture target [rad]; empty: the configuration of reset()
+};
+
+struct WorldShape {
+  std::string name;
+  Shape shape;  // world frame
+};
+
+// What a cycle did. Every outcome but kOk is a safe action, flagged with its reason.
+enum class CycleOutcome : std::uint8_t {
+  kOk,        // the QP was solved
+  kSoftened,  // infeasible: solved with slack on the collision rows (pairs below d_buff held)
+  kHeld,      // the softened QP failed too: v = 0
+};
+
+const char* to_string(CycleOutcome outcome) noexcept;
+
+struct CycleStats {
+  CycleOutcome outcome = CycleOutcome::kOk;
+  const char* reason = "";                        // static text; empty when kOk
+  QpStatus qp_status = QpStatus::kOptimal;        // of the first solve
+  QpStatus fallback_status = QpStatus::kOptimal;  // of the softened solve, when one ran
+  double build_time = 0.0;                        // kinematics, distances, rows [s]
+  double solve_time = 0.0;                        // all solves [s]
+  double cycle_time = 0.0;                        // the whole update [s]
+  int nwsr = 0;                                   // working-set changes of the final solve
+  int nac = 0;                                    // active rows and bounds at its optimum
+  int pairs_checked = 0;      // narrow-phase distance queries (pairs within d_infl)
+  int collision_rows = 0;     // rows with a finite bound
+  double min_distance = 0.0;  // over checked pairs [m]; +inf when none
+  int min_pair = -1;          // its candidate-pair index, -1 when none
+  double slack = 0.0;         // collision-row slack of a softened cycle [m/s]
+  std::int64_t cycle = 0;     // cycles since reset()
+};
+
+class Controller {
+ public:
+  // Throws std::invalid_argument / std::runtime_error naming the arm and what is wrong.
+  Controller(const std::vector<ArmDescription>& arms, const std::vector<WorldShape>& environment,
+             const ControllerSettings& settings, double dt);
+
+  int num_arms() const noexcept { return static_cast<int>(arms_.size()); }
+  int dof() const noexcept { return n_; }  // all arms
+  int arm_dof(int arm) const noexcept;
+  int arm_offset(int arm) const noexcept;                 // into the stacked joint vector
+  int arm_index(const std::string& name) const noexcept;  // -1 when unknown
+  const std::string& arm_name(int arm) const noexcept;
+  const ArmModel& arm_model(int arm) const noexcept { return world_->arm(arm); }
+  double dt() const noexcept { return dt_; }  // [s]
+  const ControllerSettings& settings() const noexcept { return settings_; }
+
+  // Starts from the stacked configuration q [rad] at rest; each arm holds its current pose.
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept;
+
+  // Queues a waypoint for an arm; rejected ones change nothing.
+  WaypointError add_waypoint(int arm, const Waypoint& waypoint) noexcept;
+
+  // Runtime obstacles (see CollisionWorld): world-frame poses [m], velocities [m/s].
+  CollisionWorld& collision_world() noexcept { return *world_; }
+  const CollisionWorld& collision_world() const noexcept { return *world_; }
+
+  // One cycle: kinematics, trajectories, QP, solve (with fallback), integration.
+  CycleOutcome update() noexcept;
+
+  // Builds the QP of the current state and desired motion without solving it (for inspection:
+  // update() does the same before its solve).
+  void build() noexcept;
+  const QpProblem& qp() const noexcept { return qp_; }
+  int collision_row_begin() const noexcept { return 0; }  // row k is candidate pair k
+  const QpSolver& solver() const noexcept { return solver_; }
+
+  const Eigen::VectorXd& q() const noexcept { return q_; }  // reference position [rad]
+  const Eigen::VectorXd& v() const noexcept { return v_; }  // reference velocity [rad/s]
+  const Eigen::VectorXd& a() const noexcept { return a_; }  // reference acceleration [rad/s^2]
+  const CycleStats& stats() const noexcept { return stats_; }
+
+  // End-effector pose of the reference configuration, and the desired motion of this cycle.
+  const Eigen::Isometry3d& tip_pose(int arm) const noexcept;
+  const PoseSample& desired(int arm) const noexcept;
+  int waypoints_queued(int arm) const noexcept;
+  // Candidate pair name "<body>|<body>" (set-up strings; for reports).
+  const std::string& pair_name(int pair) const noexcept;
+
+ private:
+  struct Arm {
+    std::string name;
+    const ArmModel* model = nullptr;  // owned by the collision world
+    int offset = 0;                   // into the stacked joint vector
+    int dof = 0;
+    std::vector<double> posture_given;
+    Eigen::VectorXd q_posture;          // [rad]
+    Eigen::MatrixXd jacobian;           // 6 x dof, end effector, world frame
+    Eigen::MatrixXd weighted_jacobian;  // C J: scratch of the cost
+    Eigen::Isometry3d tip = Eigen::Isometry3d::Identity();
+    PoseTrajectory trajectory;
+    PoseSample desired;
+  };
+
+  void compute_kinematics() noexcept;
+  void fill_qp() noexcept;
+  void fill_cost() noexcept;
+  void fill_bounds() noexcept;
+  void fill_collision_rows() noexcept;
+  bool solve_softened() noexcept;
+  void integrate(const Eigen::Ref<const Eigen::VectorXd>& v) noexcept;
+
+  ControllerSettings settings_;
+  double dt_;
+  int n_ = 0;
+  std::vector<Arm> arms_;
+  std::unique_ptr<CollisionWorld> world_;  // owns the arm models
+  std::vector<ArmData> data_;              // one per arm, contiguous for the world
+  QpProblem qp_;
+  QpProblem soft_qp_;
+  QpSolver solver_;
+  QpSolver soft_solver_;
+  Eigen::VectorXd q_, v_, v_prev_, a_;
+  Eigen::VectorXd row_distance_;  // d of each candidate pair this cycle, +inf when not checked
+  std::vector<std::string> pair_names_;
+  CycleStats stats_;
+};
+
+}  // namespace ikinqp

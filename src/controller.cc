@@ -1,0 +1,393 @@
+#include "ikinqp/controller.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "ikinqp/so3.h"
+
+namespace ikinqp {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double seconds_since(std::chrono::steady_clock::time_point start) noexcept {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+const char* to_string(CycleOutcome outcome) noexcept {
+  switch (outcome) {
+    case CycleOutcome::kOk:
+      return "ok";
+    case CycleOutcome::kSoftened:
+      return "softened";
+    case CycleOutcome::kHeld:
+      return "held";
+  }
+  return "unknown";
+}
+
+Controller::Controller(const std::vector<ArmDescription>& arms,
+                       const std::vector<WorldShape>& environment,
+                       const ControllerSettings& settings, double dt)
+    : settings_(settings), dt_(dt), qp_(1, 1), soft_qp_(1, 1), solver_(1, 1), soft_solver_(1, 1) {
+  if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("controller: dt must be > 0");
+  if (arms.empty()) throw std::invalid_argument("controller: no arms");
+  if (!(settings.damping + settings.smoothing + settings.posture > 0.0)) {
+    throw std::invalid_argument(
+        "controller: damping + smoothing + posture must be > 0 (H positive definite)");
+  }
+  if (!(settings.xi > 0.0) || settings.xi * dt >= 1.0) {
+    throw std::invalid_argument("controller: xi must be in (0, 1/dt)");
+  }
+  if (!(settings.d_infl > settings.d_buff) || settings.d_buff < 0.0) {
+    throw std::invalid_argument("controller: need 0 <= d_buff < d_infl");
+  }
+
+  CollisionWorldConfig world_config;
+  for (const ArmDescription& d : arms) {
+    for (const Arm& other : arms_) {
+      if (other.name == d.name) {
+        throw std::invalid_argument("controller: duplicate arm name '" + d.name + "'");
+      }
+    }
+    ArmCollisionSpec spec{[&] {
+                            try {
+                              return ArmModel::from_urdf(d.urdf_xml, d.root_link, d.tip_link,
+                                                         d.base);
+                            } catch (const std::exception& e) {
+                              throw std::invalid_argument("arm '" + d.name + "': " + e.what());
+                            }
+                          }(),
+                          d.shapes, d.excluded};
+    Arm arm;
+    arm.name = d.name;
+    arm.offset = n_;
+    arm.dof = spec.model.dof();
+    n_ += arm.dof;
+    if (!d.q_posture.empty() && static_cast<int>(d.q_posture.size()) != arm.dof) {
+      throw std::invalid_argument("arm '" + d.name + "': q_posture has " +
+                                  std::to_string(d.q_posture.size()) + " entries, the arm " +
+                                  std::to_string(arm.dof) + " joints");
+    }
+    arm.posture_given = d.q_posture;
+    arm.q_posture = Eigen::VectorXd::Zero(arm.dof);
+    arm.jacobian = Eigen::MatrixXd::Zero(6, arm.dof);
+    arm.weighted_jacobian = Eigen::MatrixXd::Zero(6, arm.dof);
+    arm.trajectory = PoseTrajectory(settings.profile);
+    arms_.push_back(std::move(arm));
+    world_config.arms.push_back(std::move(spec));
+  }
+  for (const WorldShape& w : environment) world_config.environment.push_back(w.shape);
+  world_config.obstacle_capacity = settings.obstacle_capacity;
+  world_config.influence_distance = settings.d_infl;
+  world_config.broad_phase = settings.broad_phase;
+  try {
+    world_ = std::make_unique<CollisionWorld>(std::move(world_config));
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(std::string("collision model: ") + e.what());
+  }
+  data_.reserve(arms_.size());
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    arms_[i].model = &world_->arm(static_cast<int>(i));
+    data_.emplace_back(*arms_[i].model);
+  }
+  auto body_name = [&](const BodyRef& b) {
+    switch (b.kind) {
+      case BodyKind::kArmLink:
+        return arms_[static_cast<std::size_t>(b.arm)].name + "/" +
+               arms_[static_cast<std::size_t>(b.arm)].model->link_name(b.link);
+      case BodyKind::kWorld:
+        return "world/" + environment[static_cast<std::size_t>(b.index)].name;
+      case BodyKind::kObstacle:
+        return "obstacle/" + std::to_string(b.index);
+    }
+    return std::string("?");
+  };
+  for (int k = 0; k < world_->num_pairs(); ++k) {
+    const PairState& p = world_->pair(k);
+    pair_names_.push_back(body_name(p.body_a) + "|" + body_name(p.body_b));
+  }
+
+  const int m = world_->num_pairs();
+  qp_ = QpProblem(n_, m);
+  soft_qp_ = QpProblem(n_ + 1, m);
+  QpSettings qs;
+  qs.max_iterations = settings.qp_max_iterations;
+  qs.max_time = settings.qp_max_time;
+  qs.warm_start = settings.warm_start;
+  solver_ = QpSolver(n_, m, qs);
+  qs.warm_start = false;  // the softened problem is rare and unlike the last one
+  soft_solver_ = QpSolver(n_ + 1, m, qs);
+  q_ = Eigen::VectorXd::Zero(n_);
+  v_ = Eigen::VectorXd::Zero(n_);
+  v_prev_ = Eigen::VectorXd::Zero(n_);
+  a_ = Eigen::VectorXd::Zero(n_);
+  row_distance_ = Eigen::VectorXd::Constant(m, kInf);
+  qp_.clear_bounds();
+  qp_.A().setZero();
+  reset(q_);
+}
+
+int Controller::arm_dof(int arm) const noexcept {
+  return arms_[static_cast<std::size_t>(arm)].dof;
+}
+int Controller::arm_offset(int arm) const noexcept {
+  return arms_[static_cast<std::size_t>(arm)].offset;
+}
+int Controller::arm_index(const std::string& name) const noexcept {
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    if (arms_[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+const std::string& Controller::arm_name(int arm) const noexcept {
+  return arms_[static_cast<std::size_t>(arm)].name;
+}
+const Eigen::Isometry3d& Controller::tip_pose(int arm) const noexcept {
+  return arms_[static_cast<std::size_t>(arm)].tip;
+}
+const PoseSample& Controller::desired(int arm) const noexcept {
+  return arms_[static_cast<std::size_t>(arm)].desired;
+}
+int Controller::waypoints_queued(int arm) const noexcept {
+  return arms_[static_cast<std::size_t>(arm)].trajectory.queued();
+}
+const std::string& Controller::pair_name(int pair) const noexcept {
+  return pair_names_[static_cast<std::size_t>(pair)];
+}
+
+void Controller::reset(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
+  q_ = q;
+  v_.setZero();
+  v_prev_.setZero();
+  a_.setZero();
+  solver_.reset_warm_start();
+  compute_kinematics();
+  for (Arm& arm : arms_) {
+    arm.trajectory.reset(arm.tip);
+    arm.desired = arm.trajectory.last();
+    if (arm.posture_given.empty()) {
+      arm.q_posture = q_.segment(arm.offset, arm.dof);
+    } else {
+      for (int j = 0; j < arm.dof; ++j)
+        arm.q_posture[j] = arm.posture_given[static_cast<std::size_t>(j)];
+    }
+  }
+  stats_ = CycleStats{};
+}
+
+WaypointError Controller::add_waypoint(int arm, const Waypoint& waypoint) noexcept {
+  if (arm < 0 || arm >= num_arms()) return WaypointError::kUnknownArm;
+  return arms_[static_cast<std::size_t>(arm)].trajectory.push(waypoint);
+}
+
+void Controller::compute_kinematics() noexcept {
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    Arm& arm = arms_[i];
+    forward_kinematics(*arm.model, q_.segment(arm.offset, arm.dof), data_[i]);
+    tip_jacobian(*arm.model, data_[i], arm.jacobian);
+    arm.tip = ikinqp::tip_pose(*arm.model, data_[i]);
+  }
+  world_->update(data_);
+}
+
+// Per arm: H += J' C J + (lambda + mu + nu) I, g = -J' W (xd_dot + K e) - mu v_prev
+// - nu k_post (q_post - q), with W the twist weights, K the pose gains and C = W (1 + K dt): the
+// paper's |J v - xd_dot|^2 + gamma |dt J v - e|^2 with gamma = K / dt, per axis.
+void Controller::fill_cost() noexcept {
+  auto H = qp_.H();
+  auto g = qp_.g();
+  H.setZero();
+  const double diag = settings_.damping + settings_.smoothing + settings_.posture;
+  for (Arm& arm : arms_) {
+    const int o = arm.offset;
+    const int k = arm.dof;
+    const PoseSample& d = arm.desired;
+    Eigen::Matrix<double, 6, 1> w;
+    Eigen::Matrix<double, 6, 1> c;
+    Eigen::Matrix<double, 6, 1> target;
+    const Eigen::Vector3d e_p = d.position - arm.tip.translation();
+    const Eigen::Vector3d e_w = so3_log(d.rotation * arm.tip.linear().transpose());
+    w.head<3>().setConstant(settings_.twist_weight_position);
+    w.tail<3>().setConstant(settings_.twist_weight_orientation);
+    c.head<3>().setConstant(settings_.twist_weight_position *
+                            (1.0 + settings_.pose_gain_position * dt_));
+    c.tail<3>().setConstant(settings_.twist_weight_orientation *
+                            (1.0 + settings_.pose_gain_orientation * dt_));
+    target.head<3>() = d.linear_velocity + settings_.pose_gain_position * e_p;
+    target.tail<3>() = d.angular_velocity + settings_.pose_gain_orientation * e_w;
+    arm.weighted_jacobian.noalias() = c.asDiagonal() * arm.jacobian;
+    auto Hb = H.block(o, o, k, k);
+    Hb.noalias() = arm.jacobian.transpose() * arm.weighted_jacobian;
+    Hb.diagonal().array() += diag;
+    auto gb = g.segment(o, k);
+    const Eigen::Matrix<double, 6, 1> weighted_target = -w.cwiseProduct(target);
+    gb.noalias() = arm.jacobian.transpose() * weighted_target;
+    gb -= settings_.smoothing * v_prev_.segment(o, k);
+    gb -= settings_.posture * settings_.posture_gain * (arm.q_posture - q_.segment(o, k));
+  }
+}
+
+// lb = max(-qd_max, (q_min - q)/dt [, v_prev - a_max dt]), ub likewise. Acceleration terms go
+// first when they conflict; a joint already outside its range moves back at the velocity limit.
+void Controller::fill_bounds() noexcept {
+  auto lb = qp_.lb();
+  auto ub = qp_.ub();
+  const double dv = settings_.acceleration_limit * dt_;
+  for (const Arm& arm : arms_) {
+    for (int j = 0; j < arm.dof; ++j) {
+      const int i = arm.offset + j;
+      const double vmax = arm.model->velocity_limit()[j];
+      double lo = -vmax;
+      double hi = vmax;
+      if (!arm.model->joint(j).continuous) {
+        lo = std::fmax(lo, (arm.model->q_min()[j] - q_[i]) / dt_);
+        hi = std::fmin(hi, (arm.model->q_max()[j] - q_[i]) / dt_);
+        if (lo > hi) {  // outside the range: the bound that points back wins
+          if (q_[i] < arm.model->q_min()[j]) {
+            lo = hi;
+          } else {
+            hi = lo;
+          }
+        }
+      }
+      if (dv > 0.0) {
+        const double alo = std::fmax(lo, v_prev_[i] - dv);
+        const double ahi = std::fmin(hi, v_prev_[i] + dv);
+        if (alo <= ahi) {
+          lo = alo;
+          hi = ahi;
+        }
+      }
+      lb[i] = lo;
+      ub[i] = hi;
+    }
+  }
+}
+
+// Row k = candidate pair k: grad_d v >= -xi (d - d_buff) - d_dot_obstacle. Pairs not checked
+// this cycle (beyond d_infl, or empty obstacle slots) keep a zero row with infinite bounds.
+void Controller::fill_collision_rows() noexcept {
+  auto A = qp_.A();
+  auto lbA = qp_.lbA();
+  auto ubA = qp_.ubA();
+  stats_.collision_rows = 0;
+  stats_.min_distance = kInf;
+  stats_.min_pair = -1;
+  for (int k = 0; k < world_->num_pairs(); ++k) {
+    const PairState& p = world_->pair(k);
+    if (!p.within_influence) {
+      if (row_distance_[k] != kInf) A.row(k).setZero();  // only rows that were in use
+      row_distance_[k] = kInf;
+      lbA[k] = -kInf;
+      ubA[k] = kInf;
+      continue;
+    }
+    row_distance_[k] = p.distance;
+    if (p.distance < stats_.min_distance) {
+      stats_.min_distance = p.distance;
+      stats_.min_pair = k;
+    }
+    world_->gradient(k, data_, A.row(k), settings_.gradient, settings_.finite_difference_step);
+    // The obstacles' own motion changes d by n'(v_A - v_B) whatever the joints do.
+    const double d_dot_obstacle = p.normal.dot(p.velocity_a - p.velocity_b);
+    lbA[k] = -settings_.xi * (p.distance - settings_.d_buff) - d_dot_obstacle;
+    ubA[k] = kInf;
+    ++stats_.collision_rows;
+  }
+  stats_.pairs_checked = world_->pairs_checked();
+}
+
+void Controller::fill_qp() noexcept {
+  fill_cost();
+  fill_bounds();
+  fill_collision_rows();
+}
+
+void Controller::build() noexcept {
+  const auto start = std::chrono::steady_clock::now();
+  compute_kinematics();
+  fill_qp();
+  stats_.build_time = seconds_since(start);
+}
+
+// The fallback QP over [v; s]: collision rows of pairs at or above d_buff may be short by the
+// slack s >= 0 (penalised by slack_weight); pairs already below d_buff must not get closer.
+bool Controller::solve_softened() noexcept {
+  const int m = qp_.m();
+  soft_qp_.resize(n_ + 1, m);
+  auto H = soft_qp_.H();
+  H.setZero();
+  H.topLeftCorner(n_, n_) = qp_.H();
+  H(n_, n_) = settings_.slack_weight;
+  soft_qp_.g().head(n_) = qp_.g();
+  soft_qp_.g()[n_] = 0.0;
+  soft_qp_.lb().head(n_) = qp_.lb();
+  soft_qp_.ub().head(n_) = qp_.ub();
+  soft_qp_.lb()[n_] = 0.0;
+  soft_qp_.ub()[n_] = kInf;
+  auto A = soft_qp_.A();
+  for (int k = 0; k < m; ++k) {
+    A.row(k).head(n_) = qp_.A().row(k);
+    const bool below = row_distance_[k] < settings_.d_buff;
+    A(k, n_) = (row_distance_[k] == kInf || below) ? 0.0 : 1.0;
+    soft_qp_.lbA()[k] = below ? std::fmin(qp_.lbA()[k], 0.0) : qp_.lbA()[k];
+    soft_qp_.ubA()[k] = qp_.ubA()[k];
+  }
+  const QpStatus status = soft_solver_.solve(soft_qp_);
+  stats_.fallback_status = status;
+  stats_.solve_time += soft_solver_.result().solve_time;
+  if (status != QpStatus::kOptimal) return false;
+  stats_.slack = soft_solver_.result().x()[n_];
+  stats_.nwsr = soft_solver_.result().nwsr;
+  stats_.nac = soft_solver_.result().nac;
+  return true;
+}
+
+void Controller::integrate(const Eigen::Ref<const Eigen::VectorXd>& v) noexcept {
+  v_ = v;
+  a_ = (v_ - v_prev_) / dt_;
+  q_ += v_ * dt_;
+  v_prev_ = v_;
+}
+
+CycleOutcome Controller::update() noexcept {
+  const auto start = std::chrono::steady_clock::now();
+  compute_kinematics();
+  for (Arm& arm : arms_) arm.trajectory.step(dt_, arm.tip, arm.desired);
+  fill_qp();
+  stats_.build_time = seconds_since(start);
+
+  const QpStatus status = solver_.solve(qp_);
+  const QpResult& r = solver_.result();
+  stats_.qp_status = status;
+  stats_.fallback_status = QpStatus::kOptimal;
+  stats_.solve_time = r.solve_time;
+  stats_.nwsr = r.nwsr;
+  stats_.nac = r.nac;
+  stats_.slack = 0.0;
+  if (status == QpStatus::kOptimal) {
+    stats_.outcome = CycleOutcome::kOk;
+    stats_.reason = "";
+    integrate(r.x());
+  } else if (solve_softened()) {
+    stats_.outcome = CycleOutcome::kSoftened;
+    stats_.reason = status == QpStatus::kInfeasible ? "QP infeasible: collision rows softened"
+                                                    : "QP not solved: collision rows softened";
+    integrate(soft_solver_.result().x().head(n_));
+  } else {
+    stats_.outcome = CycleOutcome::kHeld;
+    stats_.reason = "QP and softened QP failed: holding (v = 0)";
+    v_.setZero();
+    integrate(v_);
+  }
+  ++stats_.cycle;
+  stats_.cycle_time = seconds_since(start);
+  return stats_.outcome;
+}
+
+}  // namespace ikinqp

@@ -1,0 +1,45 @@
+// Shared by the controller tests and benchmarks: a controller from a shipped scenario, and the
+// paper's seeded random waypoints on the scenario's sphere.
+#pragma once
+
+#include <memory>
+#include <random>
+#include <string>
+
+#include "ikinqp/controller.h"
+#include "ikinqp_common/controller_setup.h"
+#include "ikinqp_common/scenario.h"
+
+namespace ikinqp::testing {
+
+inline config::Scenario scenario(const std::string& name) {
+  return config::load_scenario(std::string(IKINQP_SOURCE_DIR) + "/config/" + name + ".yaml");
+}
+
+inline std::unique_ptr<Controller> controller(const config::Scenario& sc) {
+  auto c = config::make_controller(sc);
+  c->reset(config::initial_configuration(sc));
+  return c;
+}
+
+// Uniform directions on the sphere, keeping waypoints above the scenario's min_height.
+class SphereWaypoints {
+ public:
+  SphereWaypoints(const config::WaypointConfig& w, std::uint64_t seed) : w_(w), rng_(seed) {}
+
+  Waypoint next(double duration) {
+    std::normal_distribution<double> normal;
+    for (;;) {
+      const Eigen::Vector3d dir(normal(rng_), normal(rng_), normal(rng_));
+      if (dir.norm() < 1e-9) continue;
+      const Waypoint wp = sphere_waypoint(w_.centre, w_.radius, dir, duration);
+      if (wp.position.z() >= w_.min_height) return wp;
+    }
+  }
+
+ private:
+  config::WaypointConfig w_;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace ikinqp::testing

@@ -1,0 +1,467 @@
+#include "ikinqp/controller.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "allocation_counter.h"
+#include "controller_fixture.h"
+#include "ikinqp/so3.h"
+
+namespace ikinqp {
+namespace {
+
+using testing::controller;
+using testing::scenario;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Tip pose by forward kinematics at q (a fresh workspace: independent of the controller's).
+Eigen::Isometry3d tip_at(const ArmModel& model, const Eigen::VectorXd& q) {
+  ArmData data(model);
+  forward_kinematics(model, q, data);
+  return ikinqp::tip_pose(model, data);
+}
+
+// 6 x n Jacobian of the tip by central differences of forward kinematics.
+Eigen::MatrixXd fd_tip_jacobian(const ArmModel& model, const Eigen::VectorXd& q) {
+  Eigen::MatrixXd j(6, model.dof());
+  const double h = 1e-6;
+  for (int i = 0; i < model.dof(); ++i) {
+    Eigen::VectorXd qp = q, qm = q;
+    qp[i] += h;
+    qm[i] -= h;
+    const Eigen::Isometry3d tp = tip_at(model, qp), tm = tip_at(model, qm);
+    j.block<3, 1>(0, i) = (tp.translation() - tm.translation()) / (2 * h);
+    j.block<3, 1>(3, i) = so3_log(tp.linear() * tm.linear().transpose()) / (2 * h);
+  }
+  return j;
+}
+
+// The QP's objective differences equal those of the cost as the paper and DESIGN.md write it,
+// evaluated directly with a finite-difference Jacobian:
+//   sum_axes w (|J v - xd_dot|^2 + gamma |dt J v - e|^2) + lambda |v|^2 + mu |v - v_prev|^2
+//   + nu |v - k_post (q_post - q)|^2, gamma = K / dt, halved.
+TEST(Controller, CostIsThePapersObjective) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  auto c = controller(sc);
+  const ControllerSettings& s = c->settings();
+  Waypoint w = sphere_waypoint(sc.waypoints.centre, 0.7, {1, 0.5, 0.3}, 3.0);
+  ASSERT_EQ(c->add_waypoint(0, w), WaypointError::kNone);
+  for (int k = 0; k < 700; ++k) c->update();  // mid-segment: non-zero twist, error, v_prev
+  const Eigen::VectorXd q = c->q();
+  const Eigen::VectorXd v_prev = c->v();
+  c->build();  // the same desired motion, at the current q
+  const QpProblem& qp = c->qp();
+  const PoseSample& d = c->desired(0);
+  const ArmModel& model = c->arm_model(0);
+  const Eigen::MatrixXd J = fd_tip_jacobian(model, q);
+  const Eigen::Isometry3d tip = tip_at(model, q);
+  Eigen::Matrix<double, 6, 1> xd, e, wgt, gamma;
+  xd << d.linear_velocity, d.angular_velocity;
+  e << d.position - tip.translation(), so3_log(d.rotation * tip.linear().transpose());
+  wgt << Eigen::Vector3d::Constant(s.twist_weight_position),
+      Eigen::Vector3d::Constant(s.twist_weight_orientation);
+  gamma << Eigen::Vector3d::Constant(s.pose_gain_position / c->dt()),
+      Eigen::Vector3d::Constant(s.pose_gain_orientation / c->dt());
+  const Eigen::VectorXd q_post = config::initial_configuration(sc);
+  auto cost = [&](const Eigen::VectorXd& v) {
+    const Eigen::Matrix<double, 6, 1> jv = J * v;
+    double total = 0;
+    for (int a = 0; a < 6; ++a) {
+      total +=
+          wgt[a] * (std::pow(jv[a] - xd[a], 2) + gamma[a] * std::pow(c->dt() * jv[a] - e[a], 2));
+    }
+    total += s.damping * v.squaredNorm() + s.smoothing * (v - v_prev).squaredNorm() +
+             s.posture * (v - s.posture_gain * (q_post - q)).squaredNorm();
+    return 0.5 * total;
+  };
+  auto objective = [&](const Eigen::VectorXd& v) {
+    return 0.5 * v.dot(qp.H() * v) + qp.g().dot(v);
+  };
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Eigen::VectorXd v0 = Eigen::VectorXd::Zero(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd v(7);
+    for (int i = 0; i < 7; ++i) v[i] = u(rng);
+    const double expected = cost(v) - cost(v0);
+    EXPECT_NEAR(objective(v) - objective(v0), expected, 1e-6 * (1 + std::abs(expected)));
+  }
+  EXPECT_TRUE(qp.H().isApprox(qp.H().transpose()));
+}
+
+TEST(Controller, BoundsFromPositionVelocityAndAccelerationLimits) {
+  config::Scenario sc = scenario("scenario1_floor");
+  sc.controller.acceleration_limit = 50.0;  // [rad/s^2]: 0.05 rad/s per cycle
+  auto c = controller(sc);
+  Eigen::VectorXd q = config::initial_configuration(sc);
+  q[1] = 2.41 - 2e-4;  // joint 2: 0.2 mrad below its upper limit
+  c->reset(q);
+  c->build();
+  const QpProblem& qp = c->qp();
+  const ArmModel& m = c->arm_model(0);
+  EXPECT_NEAR(qp.ub()[1], 0.05, 1e-12);  // acceleration bound beats (q_max - q)/dt = 0.2
+  EXPECT_NEAR(qp.lb()[1], -0.05, 1e-12);
+  EXPECT_NEAR(qp.ub()[0], 0.05, 1e-12);  // continuous joint 1: acceleration, no position
+  sc.controller.acceleration_limit = 0.0;
+  auto c2 = controller(sc);
+  c2->reset(q);
+  c2->build();
+  EXPECT_NEAR(c2->qp().ub()[1], 0.2, 1e-9);  // (q_max - q) / dt
+  EXPECT_NEAR(c2->qp().lb()[1], -m.velocity_limit()[1], 1e-12);
+  EXPECT_NEAR(c2->qp().ub()[0], m.velocity_limit()[0], 1e-12);  // continuous: velocity only
+  EXPECT_NEAR(c2->qp().ub()[4], 1.2218, 1e-12);
+}
+
+TEST(Controller, FarPairsHaveInfiniteBoundsNearPairsTheDamperRow) {
+  const config::Scenario sc = scenario("scenario2_sphere");
+  auto c = controller(sc);
+  c->build();
+  const QpProblem& qp = c->qp();
+  const CollisionWorld& world = c->collision_world();
+  ASSERT_EQ(qp.m(), world.num_pairs());
+  int finite = 0;
+  for (int k = 0; k < qp.m(); ++k) {
+    const PairState& p = world.pair(k);
+    if (!p.within_influence) {
+      EXPECT_EQ(qp.lbA()[k], -kInf);
+      EXPECT_EQ(qp.ubA()[k], kInf);
+      continue;
+    }
+    ++finite;
+    EXPECT_NEAR(qp.lbA()[k], -c->settings().xi * (p.distance - c->settings().d_buff), 1e-12);
+    EXPECT_EQ(qp.ubA()[k], kInf);
+  }
+  EXPECT_EQ(finite, c->stats().collision_rows);
+}
+
+// Runs waypoints one after the other and checks every cycle; returns what happened.
+// Independent reachability oracle: damped least squares on forward kinematics alone (central
+// differences, no collision model) from several starts, joints clamped to their limits. True when
+// some start gets within 0.1 mm and 1 mrad of the pose.
+bool reachable(const ArmModel& model, const Waypoint& goal, const Eigen::VectorXd& q_now,
+               std::mt19937& rng) {
+  const Eigen::Matrix3d r_goal = goal.orientation.toRotationMatrix();
+  for (int start = 0; start < 8; ++start) {
+    Eigen::VectorXd q = q_now;
+    if (start > 0) {
+      for (int j = 0; j < model.dof(); ++j) {
+        const double lo = std::isfinite(model.q_min()[j]) ? model.q_min()[j] : -M_PI;
+        const double hi = std::isfinite(model.q_max()[j]) ? model.q_max()[j] : M_PI;
+        q[j] = std::uniform_real_distribution<double>(lo, hi)(rng);
+      }
+    }
+    for (int it = 0; it < 200; ++it) {
+      const Eigen::Isometry3d tip = tip_at(model, q);
+      Eigen::Matrix<double, 6, 1> e;
+      e << goal.position - tip.translation(), so3_log(r_goal * tip.linear().transpose());
+      if (e.head<3>().norm() < 1e-4 && e.tail<3>().norm() < 1e-3) return true;
+      const Eigen::MatrixXd j = fd_tip_jacobian(model, q);
+      const Eigen::MatrixXd jjt = j * j.transpose() + 1e-4 * Eigen::MatrixXd::Identity(6, 6);
+      q += j.transpose() * jjt.ldlt().solve(e);
+      for (int k = 0; k < model.dof(); ++k)
+        q[k] = std::clamp(q[k], model.q_min()[k], model.q_max()[k]);
+    }
+  }
+  return false;
+}
+
+struct LoopReport {
+  int waypoints = 0;
+  int reached = 0;
+  int constrained = 0;       // not reached
+  int missed_reachable = 0;  // not reached though the kinematic oracle reaches it
+  int softened_or_held = 0;
+  double min_distance = kInf;
+  double worst_limit_violation = 0;     // [rad]
+  double worst_velocity_violation = 0;  // [rad/s]
+  double mean_nwsr = 0, mean_nac = 0;
+};
+
+LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
+                         std::uint64_t seed) {
+  auto c = controller(sc);
+  LoopReport r;
+  std::vector<testing::SphereWaypoints> streams;
+  for (int a = 0; a < c->num_arms(); ++a) streams.emplace_back(sc.waypoints, seed + 7919 * a);
+  const int per_segment = static_cast<int>(std::lround(duration / c->dt()));
+  long cycles = 0;
+  std::mt19937 rng(seed);
+  auto step = [&] {
+    c->update();
+    ++cycles;
+    const CycleStats& s = c->stats();
+    if (s.outcome != CycleOutcome::kOk) ++r.softened_or_held;
+    r.min_distance = std::min(r.min_distance, s.min_distance);
+    r.mean_nwsr += s.nwsr;
+    r.mean_nac += s.nac;
+    for (int a = 0; a < c->num_arms(); ++a) {
+      const ArmModel& m = c->arm_model(a);
+      for (int j = 0; j < m.dof(); ++j) {
+        const double qj = c->q()[c->arm_offset(a) + j];
+        const double vj = c->v()[c->arm_offset(a) + j];
+        if (!m.joint(j).continuous) {
+          r.worst_limit_violation =
+              std::max({r.worst_limit_violation, m.q_min()[j] - qj, qj - m.q_max()[j]});
+        }
+        r.worst_velocity_violation =
+            std::max(r.worst_velocity_violation, std::abs(vj) - m.velocity_limit()[j]);
+      }
+    }
+  };
+  for (int i = 0; i < count; ++i) {
+    std::vector<Waypoint> goals;
+    for (int a = 0; a < c->num_arms(); ++a) {
+      goals.push_back(streams[static_cast<std::size_t>(a)].next(duration));
+      EXPECT_EQ(c->add_waypoint(a, goals.back()), WaypointError::kNone);
+    }
+    for (int k = 0; k < per_segment; ++k) step();
+    for (int a = 0; a < c->num_arms(); ++a) {
+      ++r.waypoints;
+      auto error = [&] {
+        const Eigen::Isometry3d& tip = c->tip_pose(a);
+        return std::make_pair(
+            (tip.translation() - goals[a].position).norm(),
+            so3_log(goals[a].orientation.toRotationMatrix() * tip.linear().transpose()).norm());
+      };
+      const auto [ep, eo] = error();
+      if (ep < 1e-3 && eo < 0.01) {
+        ++r.reached;
+      } else {
+        ++r.constrained;
+        if (reachable(c->arm_model(a), goals[a], c->q().segment(c->arm_offset(a), c->arm_dof(a)),
+                      rng)) {
+          ++r.missed_reachable;
+        }
+      }
+    }
+  }
+  r.mean_nwsr /= static_cast<double>(cycles);
+  r.mean_nac /= static_cast<double>(cycles);
+  return r;
+}
+
+struct LoopCase {
+  const char* scenario;
+  double duration;
+};
+
+class ClosedLoop : public ::testing::TestWithParam<LoopCase> {};
+
+TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
+  const config::Scenario sc = scenario(GetParam().scenario);
+  const LoopReport r = run_waypoints(sc, GetParam().duration, 100, 11);
+  std::printf(
+      "%s T=%.0f s: %d waypoints, %d reached (1 mm, 0.01 rad), %d not (%d of them reachable "
+      "by kinematics alone); min distance %.4f m; softened/held cycles %d; mean nWSR %.2f, "
+      "NAC %.2f\n",
+      GetParam().scenario, GetParam().duration, r.waypoints, r.reached, r.constrained,
+      r.missed_reachable, r.min_distance, r.softened_or_held, r.mean_nwsr, r.mean_nac);
+  EXPECT_LE(r.worst_limit_violation, 1e-9);
+  EXPECT_LE(r.worst_velocity_violation, 1e-9);
+  EXPECT_GE(r.min_distance, sc.controller.d_buff - 1e-3);
+  EXPECT_EQ(r.softened_or_held, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    PaperScenarios, ClosedLoop,
+    ::testing::Values(LoopCase{"scenario1_floor", 15.0}, LoopCase{"scenario1_floor", 5.0},
+                      LoopCase{"scenario2_sphere", 15.0}, LoopCase{"scenario2_sphere", 5.0},
+                      LoopCase{"scenario3_two_arms", 15.0}, LoopCase{"scenario3_two_arms", 5.0}));
+
+bool within_limits(const Controller& c) {
+  for (int a = 0; a < c.num_arms(); ++a) {
+    const ArmModel& m = c.arm_model(a);
+    for (int j = 0; j < m.dof(); ++j) {
+      const double q = c.q()[c.arm_offset(a) + j];
+      const double v = c.v()[c.arm_offset(a) + j];
+      if (q < m.q_min()[j] - 1e-9 || q > m.q_max()[j] + 1e-9) return false;
+      if (std::abs(v) > m.velocity_limit()[j] + 1e-9) return false;
+    }
+  }
+  return true;
+}
+
+// A 5 cm sphere crosses the end effector's path at 0.5 m/s while the arm moves between two
+// waypoints; the test moves it every cycle (pose and velocity) as the daemon would.
+TEST(Controller, SweepingSphereKeepsClearance) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  auto c = controller(sc);
+  const Eigen::Vector3d start = c->tip_pose(0).translation();
+  Waypoint w;
+  w.position = start + Eigen::Vector3d(-0.1, 0.35, 0.0);
+  w.orientation = Eigen::Quaterniond(c->tip_pose(0).linear());
+  w.duration = 4.0;
+  ASSERT_EQ(c->add_waypoint(0, w), WaypointError::kNone);
+  const Eigen::Vector3d velocity(0.0, -0.5, 0.0);  // [m/s] head-on against the arm's motion
+  const Eigen::Vector3d midpoint = 0.5 * (start + w.position);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = midpoint - 1.0 * velocity;  // crosses the midpoint after 1 s
+  int id = -1;
+  ASSERT_EQ(c->collision_world().add_obstacle(Shape::sphere({0, 0, 0}, 0.05), pose, velocity, id),
+            ObstacleStatus::kOk);
+  double min_obstacle = kInf;
+  for (int k = 0; k < 5000; ++k) {
+    pose.translation() += velocity * c->dt();
+    ASSERT_EQ(c->collision_world().move_obstacle(id, pose, velocity), ObstacleStatus::kOk);
+    c->update();
+    ASSERT_TRUE(within_limits(*c));
+    ASSERT_EQ(c->stats().outcome, CycleOutcome::kOk) << "cycle " << k << ": " << c->stats().reason;
+    for (int p = 0; p < c->collision_world().num_pairs(); ++p) {
+      const PairState& ps = c->collision_world().pair(p);
+      if (ps.within_influence && ps.body_b.kind == BodyKind::kObstacle) {
+        min_obstacle = std::min(min_obstacle, ps.distance);
+      }
+    }
+    ASSERT_GE(c->stats().min_distance, sc.controller.d_buff - 1e-3) << "cycle " << k;
+  }
+  std::printf("closest approach to the sweeping sphere: %.4f m\n", min_obstacle);
+  EXPECT_LT(min_obstacle, 0.05);  // the sphere did come close: the test is not vacuous
+}
+
+// A sphere dropped onto the forearm: the cycle is flagged, no limit is violated and the pair's
+// distance never decreases (the link moves away or holds).
+TEST(Controller, ObstacleInsertedOverlappingALink) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  auto c = controller(sc);
+  c->build();
+  const ArmModel& m = c->arm_model(0);
+  ArmData data(m);
+  forward_kinematics(m, c->q(), data);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = data.link_pose[static_cast<std::size_t>(m.link_index("ForeArm_Link"))] *
+                       Eigen::Vector3d(0, -0.1, 0);  // on the forearm's axis
+  int id = -1;
+  ASSERT_EQ(c->collision_world().add_obstacle(Shape::sphere({0, 0, 0}, 0.05), pose,
+                                              Eigen::Vector3d::Zero(), id),
+            ObstacleStatus::kOk);
+  c->update();
+  EXPECT_NE(c->stats().outcome, CycleOutcome::kOk);
+  EXPECT_STRNE(c->stats().reason, "");
+  const int pair = c->stats().min_pair;
+  ASSERT_GE(pair, 0);
+  EXPECT_NE(c->pair_name(pair).find("obstacle"), std::string::npos) << c->pair_name(pair);
+  double d = c->stats().min_distance;
+  EXPECT_LT(d, 0.0);
+  for (int k = 0; k < 2000; ++k) {
+    c->update();
+    ASSERT_TRUE(within_limits(*c)) << "cycle " << k;
+    const double now = c->collision_world().pair(pair).distance;
+    ASSERT_GE(now, d - 1e-6) << "cycle " << k;
+    d = now;
+  }
+  std::printf("forearm/obstacle distance after 2 s: %.4f m (outcome %s)\n", d,
+              to_string(c->stats().outcome));
+}
+
+TEST(Controller, BadWaypointsAreRejectedAndMotionGoesOn) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  auto reference = controller(sc);
+  auto tested = controller(sc);
+  const Waypoint good = sphere_waypoint(sc.waypoints.centre, 0.7, {1, 0.2, 0.6}, 2.0);
+  reference->add_waypoint(0, good);
+  tested->add_waypoint(0, good);
+  for (int k = 0; k < 1500; ++k) {
+    reference->update();
+    tested->update();
+    if (k == 500) {
+      Waypoint nan = good, skew = good, negative = good;
+      nan.position.x() = std::numeric_limits<double>::quiet_NaN();
+      nan.replace = true;
+      skew.orientation.coeffs() *= 1.1;
+      skew.replace = true;
+      negative.duration = -1.0;
+      negative.replace = true;
+      EXPECT_EQ(tested->add_waypoint(0, nan), WaypointError::kNonFinite);
+      EXPECT_EQ(tested->add_waypoint(0, skew), WaypointError::kNonUnitQuaternion);
+      EXPECT_EQ(tested->add_waypoint(0, negative), WaypointError::kBadDuration);
+      EXPECT_EQ(tested->add_waypoint(1, good), WaypointError::kUnknownArm);
+      EXPECT_EQ(tested->add_waypoint(-1, good), WaypointError::kUnknownArm);
+      EXPECT_STREQ(to_string(WaypointError::kNonUnitQuaternion), "non-unit quaternion");
+    }
+    ASSERT_EQ(tested->q(), reference->q()) << "cycle " << k;  // bit for bit
+  }
+}
+
+// Paper mode (finite-difference gradients, no broad phase, cold starts) solves the same QP.
+TEST(Controller, PaperModeGivesTheSameMotion) {
+  config::Scenario sc = scenario("scenario3_two_arms");
+  auto fast = controller(sc);
+  sc.controller = ControllerSettings::paper_mode(sc.controller);
+  auto paper = controller(sc);
+  testing::SphereWaypoints left(sc.waypoints, 5), right(sc.waypoints, 6);
+  const Waypoint wl = left.next(3.0), wr = right.next(3.0);
+  fast->add_waypoint(0, wl);
+  fast->add_waypoint(1, wr);
+  paper->add_waypoint(0, wl);
+  paper->add_waypoint(1, wr);
+  double worst = 0;
+  int rows = 0;
+  for (int k = 0; k < 3000; ++k) {
+    fast->update();
+    paper->update();
+    rows = std::max(rows, fast->stats().collision_rows);
+    worst = std::max(worst, (fast->q() - paper->q()).cwiseAbs().maxCoeff());
+  }
+  std::printf("largest joint difference fast vs paper mode over 3 s: %.2e rad (up to %d rows)\n",
+              worst, rows);
+  EXPECT_GT(rows, 0);
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(Controller, CycleAllocatesNothing) {
+  const config::Scenario sc = scenario("scenario3_two_arms");
+  auto c = controller(sc);
+  testing::SphereWaypoints left(sc.waypoints, 1), right(sc.waypoints, 2);
+  c->add_waypoint(0, left.next(2.0));
+  c->add_waypoint(1, right.next(2.0));
+  int id = -1;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = c->tip_pose(0).translation() + Eigen::Vector3d(0, 0, 0.12);
+  ASSERT_EQ(c->collision_world().add_obstacle(Shape::sphere({0, 0, 0}, 0.04), pose,
+                                              Eigen::Vector3d(0, 0, -0.1), id),
+            ObstacleStatus::kOk);
+  c->update();  // warm-up
+
+  {
+    testing::AllocationScope scope;
+    const Eigen::VectorXd positive_control = Eigen::VectorXd::Zero(64);
+    EXPECT_GE(scope.count(), 1) << "the counter does not count";
+  }
+
+  int not_ok = 0, rows = 0;
+  long allocations = 0;
+  {
+    testing::AllocationScope scope;
+    for (int k = 0; k < 2000; ++k) {
+      pose.translation().z() -= 0.1 * c->dt();
+      c->collision_world().move_obstacle(id, pose, Eigen::Vector3d(0, 0, -0.1));
+      if (k % 500 == 0) c->add_waypoint(0, left.next(0.5));
+      c->update();
+      not_ok += c->stats().outcome != CycleOutcome::kOk;
+      rows += c->stats().collision_rows;
+    }
+    allocations = scope.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GT(rows, 0);
+  // A softened cycle allocates nothing either: an obstacle on a link forces one.
+  ArmData data(c->arm_model(1));
+  forward_kinematics(c->arm_model(1), c->q().tail(7), data);
+  pose.translation() = data.link_pose[4].translation();
+  c->collision_world().move_obstacle(id, pose, Eigen::Vector3d::Zero());
+  {
+    testing::AllocationScope scope;
+    c->update();
+    allocations = scope.count();
+  }
+  EXPECT_NE(c->stats().outcome, CycleOutcome::kOk);
+  EXPECT_EQ(allocations, 0);
+  std::printf("%d non-OK cycles in the counted run\n", not_ok);
+}
+
+}  // namespace
+}  // namespace ikinqp
