@@ -139,14 +139,30 @@ TEST(Controller, FarPairsHaveInfiniteBoundsNearPairsTheDamperRow) {
 }
 
 // Runs waypoints one after the other and checks every cycle; returns what happened.
-// Independent reachability oracle: damped least squares on forward kinematics alone (central
-// differences, no collision model) from several starts, joints clamped to their limits. True when
-// some start gets within 0.1 mm and 1 mrad of the pose.
-bool reachable(const ArmModel& model, const Waypoint& goal, const Eigen::VectorXd& q_now,
-               std::mt19937& rng) {
+// Reachability oracle: damped least squares on forward kinematics alone (central differences)
+// from several starts, joints clamped to their limits; a solution counts when it is within 0.1 mm
+// and 1 mrad of the pose and every candidate pair (the other arms where they are now) keeps
+// d_buff. It knows nothing of the path, so "reachable" here is a static statement.
+bool reachable(Controller& c, int arm, const Waypoint& goal, std::mt19937& rng) {
+  const ArmModel& model = c.arm_model(arm);
   const Eigen::Matrix3d r_goal = goal.orientation.toRotationMatrix();
+  std::vector<ArmData> data;
+  for (int a = 0; a < c.num_arms(); ++a) {
+    data.emplace_back(c.arm_model(a));
+    forward_kinematics(c.arm_model(a), c.q().segment(c.arm_offset(a), c.arm_dof(a)), data.back());
+  }
+  auto clear = [&](const Eigen::VectorXd& q) {
+    forward_kinematics(model, q, data[static_cast<std::size_t>(arm)]);
+    CollisionWorld& world = c.collision_world();
+    world.update(data);
+    for (int k = 0; k < world.num_pairs(); ++k) {
+      if (world.pair(k).within_influence && world.pair(k).distance < c.settings().d_buff)
+        return false;
+    }
+    return true;
+  };
   for (int start = 0; start < 8; ++start) {
-    Eigen::VectorXd q = q_now;
+    Eigen::VectorXd q = c.q().segment(c.arm_offset(arm), c.arm_dof(arm));
     if (start > 0) {
       for (int j = 0; j < model.dof(); ++j) {
         const double lo = std::isfinite(model.q_min()[j]) ? model.q_min()[j] : -M_PI;
@@ -158,7 +174,10 @@ bool reachable(const ArmModel& model, const Waypoint& goal, const Eigen::VectorX
       const Eigen::Isometry3d tip = tip_at(model, q);
       Eigen::Matrix<double, 6, 1> e;
       e << goal.position - tip.translation(), so3_log(r_goal * tip.linear().transpose());
-      if (e.head<3>().norm() < 1e-4 && e.tail<3>().norm() < 1e-3) return true;
+      if (e.head<3>().norm() < 1e-4 && e.tail<3>().norm() < 1e-3) {
+        if (clear(q)) return true;
+        break;
+      }
       const Eigen::MatrixXd j = fd_tip_jacobian(model, q);
       const Eigen::MatrixXd jjt = j * j.transpose() + 1e-4 * Eigen::MatrixXd::Identity(6, 6);
       q += j.transpose() * jjt.ldlt().solve(e);
@@ -232,8 +251,7 @@ LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
         ++r.reached;
       } else {
         ++r.constrained;
-        if (reachable(c->arm_model(a), goals[a], c->q().segment(c->arm_offset(a), c->arm_dof(a)),
-                      rng)) {
+        if (reachable(*c, a, goals[static_cast<std::size_t>(a)], rng)) {
           ++r.missed_reachable;
         }
       }
@@ -247,6 +265,10 @@ LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
 struct LoopCase {
   const char* scenario;
   double duration;
+  // Reached / (reached + not reached though statically reachable): the controller is a local
+  // method (no planning), so a few reachable waypoints stay out of reach; the floor is what the
+  // shipped configuration achieves (measured), so a regression fails the test.
+  double min_reach_fraction;
 };
 
 class ClosedLoop : public ::testing::TestWithParam<LoopCase> {};
@@ -256,7 +278,8 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
   const LoopReport r = run_waypoints(sc, GetParam().duration, 100, 11);
   std::printf(
       "%s T=%.0f s: %d waypoints, %d reached (1 mm, 0.01 rad), %d not (%d of them reachable "
-      "by kinematics alone); min distance %.4f m; softened/held cycles %d; mean nWSR %.2f, "
+      "by a static collision-free IK); min distance %.4f m; softened/held cycles %d; mean nWSR "
+      "%.2f, "
       "NAC %.2f\n",
       GetParam().scenario, GetParam().duration, r.waypoints, r.reached, r.constrained,
       r.missed_reachable, r.min_distance, r.softened_or_held, r.mean_nwsr, r.mean_nac);
@@ -264,13 +287,17 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
   EXPECT_LE(r.worst_velocity_violation, 1e-9);
   EXPECT_GE(r.min_distance, sc.controller.d_buff - 1e-3);
   EXPECT_EQ(r.softened_or_held, 0);
+  const double fraction = r.reached / static_cast<double>(r.reached + r.missed_reachable);
+  EXPECT_GE(fraction, GetParam().min_reach_fraction);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    PaperScenarios, ClosedLoop,
-    ::testing::Values(LoopCase{"scenario1_floor", 15.0}, LoopCase{"scenario1_floor", 5.0},
-                      LoopCase{"scenario2_sphere", 15.0}, LoopCase{"scenario2_sphere", 5.0},
-                      LoopCase{"scenario3_two_arms", 15.0}, LoopCase{"scenario3_two_arms", 5.0}));
+INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
+                         ::testing::Values(LoopCase{"scenario1_floor", 15.0, 0.95},
+                                           LoopCase{"scenario1_floor", 5.0, 0.9},
+                                           LoopCase{"scenario2_sphere", 15.0, 0.9},
+                                           LoopCase{"scenario2_sphere", 5.0, 0.85},
+                                           LoopCase{"scenario3_two_arms", 15.0, 0.6},
+                                           LoopCase{"scenario3_two_arms", 5.0, 0.6}));
 
 bool within_limits(const Controller& c) {
   for (int a = 0; a < c.num_arms(); ++a) {
