@@ -1,7 +1,8 @@
 // The full control cycle (kinematics, distances, QP build, solve, integration) for the paper's
 // scenarios and for four arms, in fast mode (analytic gradients, broad phase, warm start) and in
 // paper mode (finite differences, no broad phase, cold start). Each cycle's own duration
-// (CycleStats::cycle_time) is collected while the arms follow seeded random waypoints (T = 5 s);
+// (CycleStats::cycle_time) is collected over the same 5 s of motion in both modes: the arms
+// follow seeded random waypoints (T = 5 s);
 // counters give the median and p99 per cycle, and the run ends with the fast/paper ratios.
 #include <benchmark/benchmark.h>
 
@@ -67,11 +68,11 @@ void register_all() {
        {"scenario1_floor", "scenario2_sphere", "scenario3_two_arms", "four_arms"}) {
     benchmark::RegisterBenchmark((std::string("cycle/") + name + "/fast").c_str(),
                                  [name](benchmark::State& s) { run_cycles(s, name, false); })
-        ->Iterations(20000)
+        ->Iterations(5000)
         ->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark((std::string("cycle/") + name + "/paper").c_str(),
                                  [name](benchmark::State& s) { run_cycles(s, name, true); })
-        ->Iterations(std::string(name) == "four_arms" ? 300 : 2000)
+        ->Iterations(5000)
         ->Unit(benchmark::kMicrosecond);
   }
 }

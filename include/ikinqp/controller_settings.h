@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include "ikinqp/collision.h"  // GradientMode
@@ -33,8 +34,10 @@ struct ControllerSettings {
   int obstacle_capacity = 16;   // runtime obstacle slots
   std::string dump_qp;          // adapters append every QP to this file; empty = off
 
-  // The paper's configuration: finite-difference gradients, no broad phase, cold starts.
+  // The paper's configuration: a row for every pair (no influence distance), finite-difference
+  // gradients, no broad phase, cold starts.
   static ControllerSettings paper_mode(ControllerSettings s) {
+    s.d_infl = std::numeric_limits<double>::infinity();
     s.gradient = GradientMode::kFiniteDifference;
     s.broad_phase = false;
     s.warm_start = false;
