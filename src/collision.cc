@@ -239,6 +239,16 @@ ObstacleStatus CollisionWorld::move_obstacle(int id, const Eigen::Isometry3d& po
   return ObstacleStatus::kOk;
 }
 
+void CollisionWorld::advance_obstacles(double dt) noexcept {
+  for (int s = 0; s < static_cast<int>(slots_.size()); ++s) {
+    Slot& slot = slots_[static_cast<std::size_t>(s)];
+    Object& o = objects_[static_cast<std::size_t>(slot_object(s))];
+    if (!slot.used || o.body.arm >= 0 || slot.velocity.isZero(0.0)) continue;
+    slot.pose.translation() += slot.velocity * dt;
+    place_object(o, slot.pose);
+  }
+}
+
 ObstacleStatus CollisionWorld::remove_obstacle(int id) noexcept {
   const int s = slot_of(id);
   if (s < 0) return ObstacleStatus::kUnknownId;

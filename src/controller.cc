@@ -385,6 +385,7 @@ CycleOutcome Controller::update() noexcept {
     v_.setZero();
     integrate(v_);
   }
+  world_->advance_obstacles(dt_);  // where the obstacles will be at the next cycle
   ++stats_.cycle;
   stats_.cycle_time = seconds_since(start);
   return stats_.outcome;

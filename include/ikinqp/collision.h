@@ -106,6 +106,9 @@ class CollisionWorld {
   ObstacleStatus move_obstacle(int id, const Eigen::Isometry3d& pose,
                                const Eigen::Vector3d& velocity) noexcept;
   ObstacleStatus remove_obstacle(int id) noexcept;
+  // Moves every free obstacle by its velocity for dt [s], as the sim moves its mocap bodies, so
+  // the world stays in step between MOVE updates.
+  void advance_obstacles(double dt) noexcept;
   // Attaches at the current relative pose (link pose from the last update); the obstacle then
   // moves with the link, and its pairs with that link and the links next to it are skipped.
   ObstacleStatus attach_obstacle(int id, int arm, int link) noexcept;

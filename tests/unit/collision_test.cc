@@ -424,4 +424,33 @@ TEST(CollisionWorld, CycleAllocatesNothing) {
 }
 
 }  // namespace
+TEST(CollisionWorld, FreeObstaclesAdvanceWithTheirVelocity) {
+  CollisionWorldConfig c;
+  c.arms = {gen3_spec()};
+  c.obstacle_capacity = 2;
+  c.influence_distance = 10.0;  // every pair evaluated
+  CollisionWorld w(c);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(1.5, 0.0, 0.4);
+  int moving = -1, still = -1;
+  ASSERT_EQ(w.add_obstacle(Shape::sphere({0, 0, 0}, 0.05), pose, {0, 0.5, 0}, moving),
+            ObstacleStatus::kOk);
+  ASSERT_EQ(w.add_obstacle(Shape::sphere({0, 0, 0}, 0.05), pose, {0, 0, 0}, still),
+            ObstacleStatus::kOk);
+  for (int k = 0; k < 100; ++k) w.advance_obstacles(1e-3);
+  // The sphere centres, seen through the witnesses of their pairs with the arm.
+  std::vector<ArmData> data{ArmData(w.arm(0))};
+  forward_kinematics(w.arm(0), gen3_home(), data[0]);
+  w.update(data);
+  double moving_y = NAN, still_y = NAN;
+  for (int k = 0; k < w.num_pairs(); ++k) {
+    const PairState& p = w.pair(k);
+    if (!p.within_influence || p.body_b.kind != BodyKind::kObstacle) continue;
+    const double centre_y = p.point_b.y() - 0.05 * p.normal.y();  // witness = centre + r n
+    (p.body_b.index == 0 ? moving_y : still_y) = centre_y;
+  }
+  EXPECT_NEAR(moving_y, 0.05, 1e-9);  // 0.5 m/s for 0.1 s
+  EXPECT_NEAR(still_y, 0.0, 1e-9);
+}
+
 }  // namespace ikinqp
