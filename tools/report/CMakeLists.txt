@@ -1,0 +1,8 @@
+# ikinqp-report: reads an lcm-logger log; ikinqp_report is its testable part (no network).
+add_library(ikinqp_report STATIC report.cc)
+target_include_directories(ikinqp_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ikinqp_report PUBLIC ikinqp_lcmtypes PRIVATE ikinqp_warnings)
+
+add_executable(ikinqp-report report_main.cc)
+target_link_libraries(ikinqp-report PRIVATE ikinqp_report ikinqp_common ikinqp_geom ikinqp_warnings)
+target_compile_definitions(ikinqp-report PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
