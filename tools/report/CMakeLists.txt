@@ -6,3 +6,7 @@ target_link_libraries(ikinqp_report PUBLIC ikinqp_lcmtypes PRIVATE ikinqp_warnin
 add_executable(ikinqp-report report_main.cc)
 target_link_libraries(ikinqp-report PRIVATE ikinqp_report ikinqp_common ikinqp_geom ikinqp_warnings)
 target_compile_definitions(ikinqp-report PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The demo's driver: waits for the daemon, sends the waypoints, waits for N more cycles.
+add_executable(ikinqp-wait-cycles wait_cycles_main.cc)
+target_link_libraries(ikinqp-wait-cycles PRIVATE ikinqp_lcmtypes ikinqp_warnings)

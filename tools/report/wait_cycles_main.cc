@@ -1,0 +1,125 @@
+// ikinqp-wait-cycles: the demo's driver. Waits for the daemon's first OK STATUS, runs COMMAND
+// (e.g. ikinqp-waypoints --append-all), then waits until the daemon has run N more cycles.
+// Lockstep runs faster than real time, so cycles, not seconds, say when the motion is done.
+#include <spawn.h>
+#include <sys/wait.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ikinqp/status_t.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+extern char** environ;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kUsage =
+    "usage: ikinqp-wait-cycles --lcm-url URL --cycles N [--timeout SECONDS]\n"
+    "                          [--status-channel CHAN] -- COMMAND [ARGS...]\n";
+
+struct Options {
+  std::string url;
+  std::string channel = "IKINQP_STATUS";
+  long long cycles = 0;
+  double timeout = 300.0;  // [s] wall clock, overall
+  std::vector<std::string> command;
+};
+
+std::optional<Options> parse(int argc, char** argv) {
+  Options o;
+  int i = 1;
+  for (; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--") break;
+    if (i + 1 >= argc) return std::nullopt;
+    if (a == "--lcm-url") {
+      o.url = argv[++i];
+    } else if (a == "--status-channel") {
+      o.channel = argv[++i];
+    } else if (a == "--cycles") {
+      o.cycles = std::atoll(argv[++i]);
+    } else if (a == "--timeout") {
+      o.timeout = std::atof(argv[++i]);
+    } else {
+      return std::nullopt;
+    }
+  }
+  for (++i; i < argc; ++i) o.command.emplace_back(argv[i]);
+  if (o.url.empty() || o.cycles <= 0 || o.command.empty()) return std::nullopt;
+  return o;
+}
+
+struct Latest {
+  long long cycle = -1;
+  bool ok_seen = false;
+  void on_status(const lcm::ReceiveBuffer*, const std::string&, const ikinqp::status_t* m) {
+    cycle = m->cycle;
+    ok_seen = ok_seen || m->outcome == ikinqp::status_t::OK;
+  }
+};
+
+int run_command(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return -1;
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status)) return -1;
+  return WEXITSTATUS(status);
+}
+
+int run(const Options& o) {
+  lcm::LCM lcm(o.url);
+  if (!lcm.good()) {
+    std::fprintf(stderr, "ikinqp-wait-cycles: cannot open LCM at %s\n", o.url.c_str());
+    return 1;
+  }
+  Latest latest;
+  lcm.subscribe(o.channel, &Latest::on_status, &latest);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout);
+  const auto spin_until = [&](auto done) {
+    while (!done()) {
+      if (Clock::now() > deadline) return false;
+      lcm.handleTimeout(50);
+    }
+    return true;
+  };
+  if (!spin_until([&] { return latest.ok_seen; })) {
+    std::fprintf(stderr, "ikinqp-wait-cycles: no OK STATUS within %.0f s\n", o.timeout);
+    return 1;
+  }
+  const int rc = run_command(o.command);
+  if (rc != 0) {
+    std::fprintf(stderr, "ikinqp-wait-cycles: %s exited with %d\n", o.command[0].c_str(), rc);
+    return 1;
+  }
+  const long long start = latest.cycle;
+  const auto t0 = Clock::now();
+  if (!spin_until([&] { return latest.cycle >= start + o.cycles; })) {
+    std::fprintf(stderr, "ikinqp-wait-cycles: timed out at cycle %lld of %lld\n", latest.cycle,
+                 start + o.cycles);
+    return 1;
+  }
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::printf("ikinqp-wait-cycles: cycles %lld..%lld ran in %.1f s wall clock\n", start,
+              latest.cycle, wall);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::optional<Options> o = parse(argc, argv);
+  if (!o) {
+    std::fputs(kUsage, stderr);
+    return 2;
+  }
+  return run(*o);
+}
