@@ -78,8 +78,8 @@ TEST(Model, ArmGeomsAreTheCollisionCapsules) {
   EXPECT_NEAR(m->geom_size[3 * g + 1], 0.5 * std::hypot(0.21038, 0.006375), 1e-12);
   const int floor = mj_name2id(m.get(), mjOBJ_GEOM, "world/floor");
   EXPECT_EQ(m->geom_type[floor], mjGEOM_PLANE);
-  EXPECT_EQ(m->nexclude, 8 + 4);  // parent-child pairs (8 joints incl. the fixed one) plus the
-                                  // collision file's exclusions
+  // Parent-child pairs (8 joints incl. the fixed one) plus the collision file's exclusions.
+  EXPECT_EQ(m->nexclude, 8 + static_cast<int>(sc.arms[0].collision.excluded.size()));
 }
 
 TEST(Model, CompileErrorNamesTheSource) {

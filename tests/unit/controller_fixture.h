@@ -16,7 +16,10 @@ inline config::Scenario scenario(const std::string& name) {
   return config::load_scenario(std::string(IKINQP_SOURCE_DIR) + "/config/" + name + ".yaml");
 }
 
-inline std::unique_ptr<Controller> controller(const config::Scenario& sc) {
+// The QP time cap is a real-time guard (its fallback is tested on its own); here it is lifted to
+// 1 s so that what a test sees does not depend on the machine's load.
+inline std::unique_ptr<Controller> controller(config::Scenario sc) {
+  sc.controller.qp_max_time = 1.0;
   auto c = config::make_controller(sc);
   c->reset(config::initial_configuration(sc));
   return c;

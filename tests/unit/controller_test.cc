@@ -297,7 +297,11 @@ INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
                                            LoopCase{"scenario2_sphere", 15.0, 0.9},
                                            LoopCase{"scenario2_sphere", 5.0, 0.85},
                                            LoopCase{"scenario3_two_arms", 15.0, 0.6},
-                                           LoopCase{"scenario3_two_arms", 5.0, 0.6}));
+                                           LoopCase{"scenario3_two_arms", 5.0, 0.6}),
+                         [](const ::testing::TestParamInfo<LoopCase>& param) {
+                           return std::string(param.param.scenario) + "_T" +
+                                  std::to_string(static_cast<int>(param.param.duration));
+                         });
 
 bool within_limits(const Controller& c) {
   for (int a = 0; a < c.num_arms(); ++a) {
