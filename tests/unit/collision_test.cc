@@ -5,64 +5,13 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 #include <numbers>
 #include <random>
 #include <vector>
 
+#include "allocation_counter.h"
 #include "gen3_fixture.h"
-
-// Counting global operator new: every allocation in this binary goes through it. GCC flags the
-// free() of our own operator new's malloc as mismatched once it inlines them: it is matched here.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  return operator new(size);
-}
-void* operator new(std::size_t size, std::align_val_t align) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const auto a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size, std::align_val_t align) {
-  return operator new(size, align);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
 
 namespace ikinqp {
 namespace {
@@ -395,14 +344,15 @@ TEST(CollisionWorld, CycleAllocatesNothing) {
   std::vector<Eigen::VectorXd> qs;
   for (int i = 0; i < 50; ++i) qs.push_back(random_q(r.world.arm(0), rng));
 
-  const long control = g_allocations.load();
   {
-    std::vector<int> v(3);
-    ASSERT_EQ(v.size(), 3u);
+    testing::AllocationScope scope;  // positive control: the counter sees new and Eigen's malloc
+    const std::vector<int> v(3);
+    const Eigen::VectorXd e = Eigen::VectorXd::Zero(8);
+    ASSERT_EQ(v.size() + static_cast<std::size_t>(e.size()), 11u);
+    EXPECT_GE(scope.count(), 2);
   }
-  EXPECT_GT(g_allocations.load(), control);  // positive control: the counter sees allocations
 
-  const long start = g_allocations.load();
+  testing::AllocationScope scope;
   int within = 0;
   for (const Eigen::VectorXd& q : qs) {
     r.set(0, q);
@@ -419,7 +369,7 @@ TEST(CollisionWorld, CycleAllocatesNothing) {
     id = 0;
     r.world.move_obstacle(id, pose, Eigen::Vector3d::Zero());
   }
-  EXPECT_EQ(g_allocations.load() - start, 0);
+  EXPECT_EQ(scope.count(), 0);
   EXPECT_GT(within, 50);
 }
 

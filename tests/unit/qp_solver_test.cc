@@ -15,61 +15,14 @@
 #include <random>
 #include <vector>
 
+#include "allocation_counter.h"
 #include "ikinqp/qp_problem.h"
 
-// ---- Heap allocation counter: operator new and (via glibc's __libc_*) malloc, which Eigen uses.
+// Heap allocations: operator new and Eigen's malloc (tests/support/allocation_counter.h).
 namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-void note_allocation() noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) {
-    g_allocations.fetch_add(1);
-  }
-}
+auto& g_allocations = ikinqp::testing::allocations;
+auto& g_counting = ikinqp::testing::counting;
 }  // namespace
-
-extern "C" {
-void* __libc_malloc(std::size_t size);                     // NOLINT(bugprone-reserved-identifier)
-void* __libc_calloc(std::size_t count, std::size_t size);  // NOLINT(bugprone-reserved-identifier)
-void* __libc_realloc(void* ptr, std::size_t size);         // NOLINT(bugprone-reserved-identifier)
-void __libc_free(void* ptr);                               // NOLINT(bugprone-reserved-identifier)
-void* malloc(std::size_t size) {
-  note_allocation();
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) {
-  note_allocation();
-  return __libc_calloc(count, size);
-}
-void* realloc(void* ptr, std::size_t size) {
-  note_allocation();
-  return __libc_realloc(ptr, size);
-}
-}
-
-void* operator new(std::size_t size) {
-  note_allocation();
-  void* ptr = __libc_malloc(size == 0 ? 1 : size);
-  if (ptr == nullptr) {
-    throw std::bad_alloc();
-  }
-  return ptr;
-}
-void* operator new[](std::size_t size) {
-  return operator new(size);
-}
-void operator delete(void* ptr) noexcept {
-  __libc_free(ptr);
-}
-void operator delete[](void* ptr) noexcept {
-  __libc_free(ptr);
-}
-void operator delete(void* ptr, std::size_t /*size*/) noexcept {
-  __libc_free(ptr);
-}
-void operator delete[](void* ptr, std::size_t /*size*/) noexcept {
-  __libc_free(ptr);
-}
 
 namespace ikinqp {
 namespace {
