@@ -358,6 +358,7 @@ Scenario load_scenario(const std::string& path) {
     }
     c.posture_gain = r.non_negative("posture_gain", c.posture_gain);
     c.acceleration_limit = r.non_negative("acceleration_limit", c.acceleration_limit);
+    c.collision_deceleration = r.non_negative("collision_deceleration", c.collision_deceleration);
     c.slack_weight = r.positive("slack_weight", c.slack_weight);
     c.finite_difference_step = r.positive("finite_difference_step", c.finite_difference_step);
     c.gradient = r.choice("gradient",

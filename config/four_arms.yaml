@@ -30,6 +30,8 @@ controller:
   d_buff: 0.02
   d_infl: 0.15
   xi: 100                       # velocity damper [1/s]; see README (witness switching)
+  acceleration_limit: 10        # [rad/s^2]; joints also brake before their position limits
+  collision_deceleration: 1     # [m/s^2]; pairs slow down before d_buff
   pose_gain_position: 10
   pose_gain_orientation: 10
   damping: 1.0e-3

@@ -16,6 +16,8 @@ controller:
   d_buff: 0.02                  # [m]
   d_infl: 0.15                  # [m]
   xi: 100                       # velocity damper [1/s]; see README (witness switching)
+  acceleration_limit: 10        # [rad/s^2]; joints also brake before their position limits
+  collision_deceleration: 1     # [m/s^2]; pairs slow down before d_buff
   pose_gain_position: 10        # [1/s]
   pose_gain_orientation: 10     # [1/s]
   damping: 1.0e-3

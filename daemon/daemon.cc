@@ -36,6 +36,8 @@ std::int8_t to_status(CycleOutcome outcome) noexcept {
   switch (outcome) {
     case CycleOutcome::kOk:
       return ikinqp::status_t::OK;
+    case CycleOutcome::kAccelerationRelaxed:
+      return ikinqp::status_t::ACCELERATION_RELAXED;
     case CycleOutcome::kSoftened:
       return ikinqp::status_t::SOFTENED;
     case CycleOutcome::kHeld:

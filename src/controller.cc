@@ -22,6 +22,8 @@ const char* to_string(CycleOutcome outcome) noexcept {
   switch (outcome) {
     case CycleOutcome::kOk:
       return "ok";
+    case CycleOutcome::kAccelerationRelaxed:
+      return "acceleration relaxed";
     case CycleOutcome::kSoftened:
       return "softened";
     case CycleOutcome::kHeld:
@@ -127,6 +129,8 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   v_prev_ = Eigen::VectorXd::Zero(n_);
   a_ = Eigen::VectorXd::Zero(n_);
   row_distance_ = Eigen::VectorXd::Constant(m, kInf);
+  lb_free_ = Eigen::VectorXd::Zero(n_);
+  ub_free_ = Eigen::VectorXd::Zero(n_);
   qp_.clear_bounds();
   qp_.A().setZero();
   reset(q_);
@@ -232,12 +236,15 @@ void Controller::fill_cost() noexcept {
   }
 }
 
-// lb = max(-qd_max, (q_min - q)/dt [, v_prev - a_max dt]), ub likewise. Acceleration terms go
-// first when they conflict; a joint already outside its range moves back at the velocity limit.
+// lb = max(-qd_max, (q_min - q)/dt [, v_prev - a_max dt]), ub likewise. With an acceleration
+// limit the position terms also keep |v| <= sqrt(2 a_max gap), a speed the joint can brake from
+// before the limit (the paper's (q_max - q)/dt alone stops it within one cycle). Acceleration
+// terms go first when they conflict; a joint already outside its range moves back.
 void Controller::fill_bounds() noexcept {
   auto lb = qp_.lb();
   auto ub = qp_.ub();
-  const double dv = settings_.acceleration_limit * dt_;
+  const double a_max = settings_.acceleration_limit;
+  const double dv = a_max * dt_;
   for (const Arm& arm : arms_) {
     for (int j = 0; j < arm.dof; ++j) {
       const int i = arm.offset + j;
@@ -245,16 +252,24 @@ void Controller::fill_bounds() noexcept {
       double lo = -vmax;
       double hi = vmax;
       if (!arm.model->joint(j).continuous) {
-        lo = std::fmax(lo, (arm.model->q_min()[j] - q_[i]) / dt_);
-        hi = std::fmin(hi, (arm.model->q_max()[j] - q_[i]) / dt_);
+        const double below = q_[i] - arm.model->q_min()[j];  // room to the lower limit
+        const double above = arm.model->q_max()[j] - q_[i];
+        lo = std::fmax(lo, -below / dt_);
+        hi = std::fmin(hi, above / dt_);
+        if (a_max > 0.0) {
+          lo = std::fmax(lo, -std::sqrt(2.0 * a_max * std::fmax(below, 0.0)));
+          hi = std::fmin(hi, std::sqrt(2.0 * a_max * std::fmax(above, 0.0)));
+        }
         if (lo > hi) {  // outside the range: the bound that points back wins
-          if (q_[i] < arm.model->q_min()[j]) {
-            lo = hi;
+          if (below < 0.0) {
+            lo = hi = std::fmin(vmax, -below / dt_);
           } else {
-            hi = lo;
+            lo = hi = std::fmax(-vmax, above / dt_);
           }
         }
       }
+      lb_free_[i] = lo;
+      ub_free_[i] = hi;
       if (dv > 0.0) {
         const double alo = std::fmax(lo, v_prev_[i] - dv);
         const double ahi = std::fmin(hi, v_prev_[i] + dv);
@@ -295,7 +310,12 @@ void Controller::fill_collision_rows() noexcept {
     world_->gradient(k, data_, A.row(k), settings_.gradient, settings_.finite_difference_step);
     // The obstacles' own motion changes d by n'(v_A - v_B) whatever the joints do.
     const double d_dot_obstacle = p.normal.dot(p.velocity_a - p.velocity_b);
-    lbA[k] = -settings_.xi * (p.distance - settings_.d_buff) - d_dot_obstacle;
+    const double gap = p.distance - settings_.d_buff;
+    double approach = settings_.xi * gap;  // allowed closing speed [m/s]; < 0 pushes apart
+    if (settings_.collision_deceleration > 0.0 && gap > 0.0) {
+      approach = std::fmin(approach, std::sqrt(2.0 * settings_.collision_deceleration * gap));
+    }
+    lbA[k] = -approach - d_dot_obstacle;
     ubA[k] = kInf;
     ++stats_.collision_rows;
   }
@@ -326,8 +346,8 @@ bool Controller::solve_softened() noexcept {
   H(n_, n_) = settings_.slack_weight;
   soft_qp_.g().head(n_) = qp_.g();
   soft_qp_.g()[n_] = 0.0;
-  soft_qp_.lb().head(n_) = qp_.lb();
-  soft_qp_.ub().head(n_) = qp_.ub();
+  soft_qp_.lb().head(n_) = lb_free_;
+  soft_qp_.ub().head(n_) = ub_free_;
   soft_qp_.lb()[n_] = 0.0;
   soft_qp_.ub()[n_] = kInf;
   auto A = soft_qp_.A();
@@ -362,18 +382,27 @@ CycleOutcome Controller::update() noexcept {
   fill_qp();
   stats_.build_time = seconds_since(start);
 
-  const QpStatus status = solver_.solve(qp_);
-  const QpResult& r = solver_.result();
+  QpStatus status = solver_.solve(qp_);
   stats_.qp_status = status;
   stats_.fallback_status = QpStatus::kOptimal;
-  stats_.solve_time = r.solve_time;
-  stats_.nwsr = r.nwsr;
-  stats_.nac = r.nac;
+  stats_.solve_time = solver_.result().solve_time;
   stats_.slack = 0.0;
+  stats_.outcome = CycleOutcome::kOk;
+  stats_.reason = "";
+  if (status != QpStatus::kOptimal && settings_.acceleration_limit > 0.0) {
+    // Acceleration bounds go first: position and velocity limits and clearances never do.
+    qp_.lb() = lb_free_;
+    qp_.ub() = ub_free_;
+    status = solver_.solve(qp_);
+    stats_.fallback_status = status;
+    stats_.solve_time += solver_.result().solve_time;
+    stats_.outcome = CycleOutcome::kAccelerationRelaxed;
+    stats_.reason = "QP infeasible with acceleration bounds: solved without them";
+  }
   if (status == QpStatus::kOptimal) {
-    stats_.outcome = CycleOutcome::kOk;
-    stats_.reason = "";
-    integrate(r.x());
+    stats_.nwsr = solver_.result().nwsr;
+    stats_.nac = solver_.result().nac;
+    integrate(solver_.result().x());
   } else if (solve_softened()) {
     stats_.outcome = CycleOutcome::kSoftened;
     stats_.reason = status == QpStatus::kInfeasible ? "QP infeasible: collision rows softened"

@@ -44,7 +44,8 @@ struct WorldShape {
 
 // What a cycle did. Every outcome but kOk is a safe action, flagged with its reason.
 enum class CycleOutcome : std::uint8_t {
-  kOk,        // the QP was solved
+  kOk,                   // the QP was solved
+  kAccelerationRelaxed,  // infeasible with the acceleration bounds: solved without them
   kSoftened,  // infeasible: solved with slack on the collision rows (pairs below d_buff held)
   kHeld,      // the softened QP failed too: v = 0
 };
@@ -151,7 +152,8 @@ class Controller {
   QpSolver solver_;
   QpSolver soft_solver_;
   Eigen::VectorXd q_, v_, v_prev_, a_;
-  Eigen::VectorXd row_distance_;  // d of each candidate pair this cycle, +inf when not checked
+  Eigen::VectorXd lb_free_, ub_free_;  // bounds without the acceleration terms [rad/s]
+  Eigen::VectorXd row_distance_;       // d of each candidate pair this cycle, +inf when not checked
   std::vector<std::string> pair_names_;
   CycleStats stats_;
 };

@@ -22,7 +22,11 @@ struct ControllerSettings {
   double smoothing = 1e-2;                // mu: weight of |v - v_prev|^2 [1/(rad/s)^2]
   double posture = 1e-4;                  // nu: weight of |v - k_post (q_post - q)|^2
   double posture_gain = 1.0;              // k_post [1/s]
-  double acceleration_limit = 0.0;        // [rad/s^2]; 0 = no acceleration bounds
+  double acceleration_limit = 0.0;        // [rad/s^2]; 0 = no acceleration bounds. When set,
+                                          // joints also approach position limits at a speed
+                                          // they can brake from: |v| <= sqrt(2 a_max gap)
+  double collision_deceleration = 0.0;    // [m/s^2]; 0 = off. When set, pairs approach d_buff at
+                                          // most at sqrt(2 a (d - d_buff)) as well as the damper
   double slack_weight = 1e6;              // penalty on collision-row slack in the fallback
   double finite_difference_step = 1e-6;   // delta_q of the paper's gradient [rad]
   GradientMode gradient = GradientMode::kAnalytic;
@@ -35,9 +39,11 @@ struct ControllerSettings {
   std::string dump_qp;          // adapters append every QP to this file; empty = off
 
   // The paper's configuration: a row for every pair (no influence distance), finite-difference
-  // gradients, no broad phase, cold starts.
+  // gradients, no broad phase, cold starts, no acceleration or braking terms.
   static ControllerSettings paper_mode(ControllerSettings s) {
     s.d_infl = std::numeric_limits<double>::infinity();
+    s.acceleration_limit = 0.0;
+    s.collision_deceleration = 0.0;
     s.gradient = GradientMode::kFiniteDifference;
     s.broad_phase = false;
     s.warm_start = false;

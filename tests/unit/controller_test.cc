@@ -132,7 +132,10 @@ TEST(Controller, FarPairsHaveInfiniteBoundsNearPairsTheDamperRow) {
       continue;
     }
     ++finite;
-    EXPECT_NEAR(qp.lbA()[k], -c->settings().xi * (p.distance - c->settings().d_buff), 1e-12);
+    const double gap = p.distance - c->settings().d_buff;
+    const double damper = c->settings().xi * gap;
+    const double braking = std::sqrt(2.0 * c->settings().collision_deceleration * gap);
+    EXPECT_NEAR(qp.lbA()[k], -std::min(damper, braking), 1e-12);
     EXPECT_EQ(qp.ubA()[k], kInf);
   }
   EXPECT_EQ(finite, c->stats().collision_rows);
@@ -194,6 +197,7 @@ struct LoopReport {
   int constrained = 0;       // not reached
   int missed_reachable = 0;  // not reached though the kinematic oracle reaches it
   int softened_or_held = 0;
+  int relaxed = 0;  // cycles solved without the acceleration bounds
   double min_distance = kInf;
   double worst_limit_violation = 0;     // [rad]
   double worst_velocity_violation = 0;  // [rad/s]
@@ -213,7 +217,9 @@ LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
     c->update();
     ++cycles;
     const CycleStats& s = c->stats();
-    if (s.outcome != CycleOutcome::kOk) ++r.softened_or_held;
+    if (s.outcome == CycleOutcome::kAccelerationRelaxed) ++r.relaxed;
+    if (s.outcome == CycleOutcome::kSoftened || s.outcome == CycleOutcome::kHeld)
+      ++r.softened_or_held;
     r.min_distance = std::min(r.min_distance, s.min_distance);
     r.mean_nwsr += s.nwsr;
     r.mean_nac += s.nac;
@@ -278,11 +284,10 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
   const LoopReport r = run_waypoints(sc, GetParam().duration, 100, 11);
   std::printf(
       "%s T=%.0f s: %d waypoints, %d reached (1 mm, 0.01 rad), %d not (%d of them reachable "
-      "by a static collision-free IK); min distance %.4f m; softened/held cycles %d; mean nWSR "
-      "%.2f, "
-      "NAC %.2f\n",
+      "by a static collision-free IK); min distance %.4f m; acceleration-relaxed cycles %d, "
+      "softened/held %d; mean nWSR %.2f, NAC %.2f\n",
       GetParam().scenario, GetParam().duration, r.waypoints, r.reached, r.constrained,
-      r.missed_reachable, r.min_distance, r.softened_or_held, r.mean_nwsr, r.mean_nac);
+      r.missed_reachable, r.min_distance, r.relaxed, r.softened_or_held, r.mean_nwsr, r.mean_nac);
   EXPECT_LE(r.worst_limit_violation, 1e-9);
   EXPECT_LE(r.worst_velocity_violation, 1e-9);
   EXPECT_GE(r.min_distance, sc.controller.d_buff - 1e-3);
@@ -340,7 +345,8 @@ TEST(Controller, SweepingSphereKeepsClearance) {
     ASSERT_EQ(c->collision_world().move_obstacle(id, pose, velocity), ObstacleStatus::kOk);
     c->update();
     ASSERT_TRUE(within_limits(*c));
-    ASSERT_EQ(c->stats().outcome, CycleOutcome::kOk) << "cycle " << k << ": " << c->stats().reason;
+    ASSERT_NE(c->stats().outcome, CycleOutcome::kHeld)
+        << "cycle " << k << ": " << c->stats().reason;
     for (int p = 0; p < c->collision_world().num_pairs(); ++p) {
       const PairState& ps = c->collision_world().pair(p);
       if (ps.within_influence && ps.body_b.kind == BodyKind::kObstacle) {
@@ -420,6 +426,8 @@ TEST(Controller, BadWaypointsAreRejectedAndMotionGoesOn) {
 // Paper mode (finite-difference gradients, no broad phase, cold starts) solves the same QP.
 TEST(Controller, PaperModeGivesTheSameMotion) {
   config::Scenario sc = scenario("scenario3_two_arms");
+  sc.controller.acceleration_limit = 0.0;  // terms the paper does not have
+  sc.controller.collision_deceleration = 0.0;
   auto fast = controller(sc);
   sc.controller = ControllerSettings::paper_mode(sc.controller);
   auto paper = controller(sc);

@@ -33,7 +33,7 @@ double median(std::vector<double> v) {
 
 bool solved(const ikinqp::status_t& s) {
   return s.outcome == ikinqp::status_t::OK || s.outcome == ikinqp::status_t::SOFTENED ||
-         s.outcome == ikinqp::status_t::HELD;
+         s.outcome == ikinqp::status_t::HELD || s.outcome == ikinqp::status_t::ACCELERATION_RELAXED;
 }
 
 const JointLimits* limits_of(const std::vector<JointLimits>& limits, const std::string& arm) {
@@ -248,10 +248,11 @@ std::string describe(const Summary& s) {
   std::ostringstream o;
   const auto& n = s.outcomes;
   o << "cycles: " << s.statuses << " STATUS messages: OK " << n[0] << ", SOFTENED " << n[1]
-    << ", HELD " << n[2] << ", STALE " << n[3] << ", NO_STATE " << n[4];
+    << ", HELD " << n[2] << ", STALE " << n[3] << ", NO_STATE " << n[4] << ", ACCELERATION_RELAXED "
+    << n[5];
   if (s.other_outcomes > 0) o << ", unknown outcome " << s.other_outcomes;
   o << "\n  CPU time (STATUS.cycle_time), nWSR, NAC, min distance: over the " << s.solved
-    << " cycles that solved a QP (OK, SOFTENED, HELD)\n";
+    << " cycles that solved a QP (OK, ACCELERATION_RELAXED, SOFTENED, HELD)\n";
   o << "tracking: q_ref(cycle c) - q(first STATE with command_cycle c), " << s.matched_cycles
     << " of " << s.commands << " COMMAND cycles matched, " << s.tracking_samples
     << " joint samples: mean " << fixed(1e3 * s.tracking_mean, 3) << " mrad, std "

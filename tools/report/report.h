@@ -49,7 +49,7 @@ struct LimitCheck {
 
 struct Summary {
   std::int64_t statuses = 0;
-  std::array<std::int64_t, 5> outcomes{};  // indexed by status_t outcome OK .. NO_STATE
+  std::array<std::int64_t, 6> outcomes{};  // indexed by status_t outcome OK .. ACCELERATION_RELAXED
   std::int64_t other_outcomes = 0;
 
   // Over cycles that solved a QP (outcome OK, SOFTENED or HELD).
