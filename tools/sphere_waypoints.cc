@@ -1,5 +1,7 @@
 #include "sphere_waypoints.h"
 
+#include "ikinqp/trajectory.h"
+
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -19,16 +21,9 @@ std::uint64_t splitmix64(std::uint64_t& state) {
 
 }  // namespace
 
+// The core's convention for the paper's waypoints (tool z along the outward normal).
 Eigen::Quaterniond normal_orientation(const Eigen::Vector3d& centre, const Eigen::Vector3d& point) {
-  const Eigen::Vector3d z = (point - centre).normalized();
-  Eigen::Vector3d x = -Eigen::Vector3d::UnitZ() - z * (-z.z());  // down, minus its normal part
-  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitX() - z * z.x();
-  x.normalize();
-  Eigen::Matrix3d r;
-  r.col(0) = x;
-  r.col(1) = z.cross(x);
-  r.col(2) = z;
-  return Eigen::Quaterniond(r).normalized();
+  return sphere_waypoint(centre, 1.0, point - centre, 1.0).orientation;
 }
 
 SphereSampler::SphereSampler(const config::WaypointConfig& sphere, std::uint64_t seed, int stream)
