@@ -26,8 +26,8 @@ std::string read_text(const std::string& path, const std::string& where) {
 // A YAML map being read: every key must be consumed, so finish() refuses unknown ones.
 class MapReader {
  public:
-  MapReader(YAML::Node node, std::string file, std::string path)
-      : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {
+  MapReader(const YAML::Node& node, std::string file, std::string path)
+      : node_(node), file_(std::move(file)), path_(std::move(path)) {
     if (!node_.IsMap()) fail("expected a map");
   }
 

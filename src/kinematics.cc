@@ -46,8 +46,14 @@ ArmModel ArmModel::from_urdf(const std::string& urdf_xml, const std::string& roo
   for (urdf::LinkConstSharedPtr l = urdf->getLink(tip_link); l->name != root_link;) {
     const urdf::JointConstSharedPtr j = l->parent_joint;
     if (!j) {
-      throw std::invalid_argument("ArmModel::from_urdf: no chain from '" + root_link + "' to '" +
-                                  tip_link + "' (reached the URDF root '" + l->name + "')");
+      std::string what = "ArmModel::from_urdf: no chain from '";
+      what += root_link;
+      what += "' to '";
+      what += tip_link;
+      what += "' (reached the URDF root '";
+      what += l->name;
+      what += "')";
+      throw std::invalid_argument(what);
     }
     chain.push_back(j);
     l = urdf->getLink(j->parent_link_name);
