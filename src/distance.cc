@@ -389,8 +389,8 @@ bool epa(const ConvexArg& A, const ConvexArg& B, const Simplex& s, DistanceResul
     }
     // Remove the faces that see the new vertex; their unmatched edges form the horizon.
     // Filled up to ne before any read; zeroing it every iteration would be wasted work.
-    std::array<std::array<int, 2>, kEpaMaxFaces>
-        edges;  // NOLINT(cppcoreguidelines-pro-type-member-init)
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-member-init)
+    std::array<std::array<int, 2>, kEpaMaxFaces> edges;
     int ne = 0;
     const int wi = p.nv - 1;
     for (int f = 0; f < p.nf; ++f) {
