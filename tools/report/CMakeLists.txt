@@ -1,5 +1,5 @@
 # ikinqp-report: reads an lcm-logger log; ikinqp_report is its testable part (no network).
-add_library(ikinqp_report STATIC report.cc)
+add_library(ikinqp_report STATIC report.cc run_command.cc)
 target_include_directories(ikinqp_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ikinqp_report PUBLIC ikinqp_lcmtypes PRIVATE ikinqp_warnings)
 
@@ -9,4 +9,4 @@ target_compile_definitions(ikinqp-report PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SO
 
 # The demo's driver: waits for the daemon, sends the waypoints, waits for N more cycles.
 add_executable(ikinqp-wait-cycles wait_cycles_main.cc)
-target_link_libraries(ikinqp-wait-cycles PRIVATE ikinqp_lcmtypes ikinqp_warnings)
+target_link_libraries(ikinqp-wait-cycles PRIVATE ikinqp_report ikinqp_lcmtypes ikinqp_warnings)

@@ -143,7 +143,7 @@ Summary summarize(const Log& log, const std::vector<JointLimits>& limits) {
   double nwsr = 0.0, nac = 0.0;
   for (const ikinqp::status_t& st : log.statuses) {
     if (st.outcome >= 0 && st.outcome < static_cast<int>(s.outcomes.size())) {
-      ++s.outcomes[static_cast<std::size_t>(st.outcome)];
+      ++s.outcomes[static_cast<std::size_t>(static_cast<unsigned char>(st.outcome))];
     } else {
       ++s.other_outcomes;
     }

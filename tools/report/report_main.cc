@@ -1,7 +1,5 @@
 // ikinqp-report: the paper's table row and the run's safety figures from an lcm-logger log;
 // CSV series and PNG figures (scripts/report_plots.py) into --out.
-#include <spawn.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -15,8 +13,7 @@
 #include "ikinqp/kinematics.h"
 #include "ikinqp_common/scenario.h"
 #include "report.h"
-
-extern char** environ;
+#include "run_command.h"
 
 namespace {
 
@@ -82,17 +79,6 @@ std::vector<report::JointLimits> limits_of(const ikinqp::config::Scenario& sc) {
   return out;
 }
 
-int spawn_wait(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return -1;
-  int status = 0;
-  if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status)) return -1;
-  return WEXITSTATUS(status);
-}
-
 // The script exits 3 when its interpreter lacks matplotlib: then the next interpreter is tried.
 std::string make_plots(const std::string& dir) {
   const std::string script = IKINQP_SOURCE_DIR "/scripts/report_plots.py";
@@ -101,7 +87,7 @@ std::string make_plots(const std::string& dir) {
   pythons.emplace_back("python3");
   pythons.emplace_back("/usr/bin/python3");
   for (const std::string& py : pythons) {
-    const int rc = spawn_wait({py, script, dir});
+    const int rc = ikinqp::tools::run_command({py, script, dir});
     if (rc == 0) return "figures: PNG in " + dir + " (" + py + " " + script + ")";
     if (rc != 3 && rc != -1 && rc != 127)
       return "figures: " + script + " failed (exit " + std::to_string(rc) + ")";

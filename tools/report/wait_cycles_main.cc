@@ -1,8 +1,6 @@
 // ikinqp-wait-cycles: the demo's driver. Waits for the daemon's first OK STATUS, runs COMMAND
 // (e.g. ikinqp-waypoints --append-all), then waits until the daemon has run N more cycles.
 // Lockstep runs faster than real time, so cycles, not seconds, say when the motion is done.
-#include <spawn.h>
-#include <sys/wait.h>
 #include <lcm/lcm-cpp.hpp>
 
 #include <chrono>
@@ -13,7 +11,7 @@
 #include <string>
 #include <vector>
 
-extern char** environ;
+#include "run_command.h"
 
 namespace {
 
@@ -64,17 +62,6 @@ struct Latest {
   }
 };
 
-int run_command(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return -1;
-  int status = 0;
-  if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status)) return -1;
-  return WEXITSTATUS(status);
-}
-
 int run(const Options& o) {
   lcm::LCM lcm(o.url);
   if (!lcm.good()) {
@@ -95,7 +82,7 @@ int run(const Options& o) {
     std::fprintf(stderr, "ikinqp-wait-cycles: no OK STATUS within %.0f s\n", o.timeout);
     return 1;
   }
-  const int rc = run_command(o.command);
+  const int rc = ikinqp::tools::run_command(o.command);
   if (rc != 0) {
     std::fprintf(stderr, "ikinqp-wait-cycles: %s exited with %d\n", o.command[0].c_str(), rc);
     return 1;
