@@ -8,16 +8,25 @@
 //                                                    truncated packet and a wrong fingerprint;
 //                                                    passes when STATUS counts all four with their
 //                                                    reasons and the cycles keep coming
+//   daemon_driver obstacle CONFIG URL                a 5 cm sphere flies at 0.4 m/s at the wrist
+//                                                    for 2 s of sim time (MOVE every 20 steps),
+//                                                    then is removed; passes when STATUS keeps
+//                                                    d_buff (1 mm slack), the sphere came within
+//                                                    0.1 m, nothing was HELD, the sim saw no
+//                                                    contact and the cycles go on after REMOVE
 // Exit 0 on success, 1 with a message on failure or timeout.
 #include <lcm/lcm-cpp.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ikinqp/obstacle_t.hpp>
 #include <ikinqp/state_t.hpp>
 #include <ikinqp/status_t.hpp>
 #include <ikinqp/waypoint_t.hpp>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -187,12 +196,184 @@ int reject(const ikinqp::config::Scenario& sc, const std::string& url) {
   return 0;
 }
 
+// Smallest distance between segment [a, b] and point p [m].
+double segment_point_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                              const Eigen::Vector3d& p) {
+  const Eigen::Vector3d ab = b - a;
+  const double l2 = ab.squaredNorm();
+  const double t = l2 > 0.0 ? std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+int obstacle(const ikinqp::config::Scenario& sc, const std::string& url) {
+  constexpr int kId = 7;
+  constexpr double kRadius = 0.05;       // [m]
+  constexpr double kSpeed = 0.4;         // [m/s]
+  constexpr double kGap = 0.25;          // initial surface gap to the wrist capsules [m]
+  constexpr std::int64_t kSteps = 2000;  // steps the sphere flies (2 s at 1 kHz)
+  constexpr std::int64_t kMoveEvery = 20;
+  lcm::LCM lcm(url);
+  Watch w;
+  lcm.subscribe(sc.lcm.state_channel, &Watch::on_state, &w);
+  lcm.subscribe(sc.lcm.status_channel, &Watch::on_status, &w);
+  if (!spin(lcm, 20.0, [&] { return w.state && w.status && w.status->outcome == 0; })) {
+    return fail("no STATE and OK STATUS within 20 s (daemon or sim not running)");
+  }
+  const ikinqp::config::ArmConfig& arm = sc.arms.front();
+  const ikinqp::ArmModel model =
+      ikinqp::ArmModel::from_urdf(arm.urdf_xml, arm.root_link, arm.tip_link, arm.base);
+  ikinqp::ArmData data(model);
+  // The capsules of the arm as the sim's STATE places them, for an independent clearance.
+  struct Capsule {
+    int link;
+    Eigen::Vector3d a, b;
+    double radius;
+  };
+  std::vector<Capsule> capsules;
+  for (const ikinqp::config::LinkShape& s : arm.collision.shapes) {
+    if (s.shape.type != ikinqp::ShapeType::kCapsule) continue;
+    const Eigen::Vector3d h(0, 0, s.shape.half_length);
+    capsules.push_back(
+        {model.link_index(s.link), s.shape.pose * (-h), s.shape.pose * h, s.shape.radius});
+  }
+  const auto measured_gap = [&](const Eigen::Vector3d& centre) {
+    for (const auto& a : w.state->arms) {
+      if (a.name == arm.name) {
+        ikinqp::forward_kinematics(model, Eigen::Map<const Eigen::VectorXd>(a.q.data(), a.dof),
+                                   data);
+      }
+    }
+    double gap = std::numeric_limits<double>::infinity();
+    for (const Capsule& c : capsules) {
+      const Eigen::Isometry3d& t = data.link_pose[static_cast<std::size_t>(c.link)];
+      gap = std::min(gap, segment_point_distance(t * c.a, t * c.b, centre) - c.radius - kRadius);
+    }
+    return gap;
+  };
+
+  // Aim at the wrist joint (forearm end) horizontally and across the base axis, so that joint 1
+  // can carry the arm out of the way rather than the floor or a joint limit stopping it.
+  measured_gap(Eigen::Vector3d::Zero());
+  const int wrist_link = model.link_index("SphericalWrist1_Link");
+  if (wrist_link < 0) return fail("the arm has no SphericalWrist1_Link");
+  const Eigen::Vector3d target = data.link_pose[static_cast<std::size_t>(wrist_link)].translation();
+  Eigen::Vector3d across = Eigen::Vector3d::UnitZ().cross(target - arm.base.translation());
+  across.z() = 0.0;
+  if (across.norm() < 1e-6) return fail("the wrist is over the base axis: no across direction");
+  across.normalize();
+  // Start where the sphere's surface is kGap from the nearest capsule along that line.
+  double offset = kGap + kRadius;
+  for (int k = 0; k < 20; ++k) offset += kGap - measured_gap(target + offset * across);
+  const Eigen::Vector3d start = target + offset * across;
+  const Eigen::Vector3d velocity = -kSpeed * across;
+  const double dt = 1.0 / sc.sim.physics_rate;
+
+  ikinqp::obstacle_t msg{};
+  msg.id = kId;
+  msg.action = ikinqp::obstacle_t::ADD;
+  msg.shape = ikinqp::obstacle_t::SPHERE;
+  msg.orientation[0] = 1.0;
+  msg.size[0] = kRadius;
+  for (int k = 0; k < 3; ++k) {
+    msg.position[k] = start[k];
+    msg.velocity[k] = velocity[k];
+  }
+  const std::int64_t rejected_before = w.status->rejected_inputs;
+  const std::int64_t step0 = w.state->step;
+  std::printf(
+      "daemon_driver: wrist at (%.3f %.3f %.3f); sphere r %.2f m at (%.3f %.3f %.3f), gap %.3f m, "
+      "velocity (%.3f %.3f %.3f) m/s, from step %lld\n",
+      target.x(), target.y(), target.z(), kRadius, start.x(), start.y(), start.z(),
+      measured_gap(start), velocity.x(), velocity.y(), velocity.z(), static_cast<long long>(step0));
+  lcm.publish(sc.lcm.obstacle_channel, &msg);
+
+  // Every STATUS from the ADD until after the REMOVE is checked.
+  const double floor_distance = sc.controller.d_buff - 1e-3;
+  double min_all = std::numeric_limits<double>::infinity();
+  double min_obstacle = std::numeric_limits<double>::infinity();
+  double min_measured = std::numeric_limits<double>::infinity();
+  std::string min_all_pair;
+  // Largest one-cycle fall of the obstacle distance: the sphere closes 0.4 mm per cycle, more is a
+  // MOVE that put it ahead of where the daemon had it.
+  double max_drop = 0.0, last_obstacle_distance = std::nan("");
+  std::int64_t held = 0, softened = 0, relaxed = 0, obstacle_statuses = 0, last_cycle = -1;
+  const auto check = [&] {
+    const ikinqp::status_t& s = *w.status;
+    if (s.cycle == last_cycle) return;
+    last_cycle = s.cycle;
+    if (s.outcome == ikinqp::status_t::HELD) ++held;
+    if (s.outcome == ikinqp::status_t::SOFTENED) ++softened;
+    if (s.outcome == ikinqp::status_t::ACCELERATION_RELAXED) ++relaxed;
+    if (s.min_distance < min_all) min_all = s.min_distance, min_all_pair = s.min_pair;
+    if (s.min_pair.find("obstacle") != std::string::npos) {
+      ++obstacle_statuses;
+      min_obstacle = std::min(min_obstacle, s.min_distance);
+      max_drop = std::max(max_drop, last_obstacle_distance - s.min_distance);
+      last_obstacle_distance = s.min_distance;
+    } else {
+      last_obstacle_distance = std::nan("");
+    }
+  };
+  std::int64_t moved_at = step0;
+  const bool flown = spin(lcm, 120.0, [&] {
+    check();
+    const std::int64_t step = w.state->step;
+    const Eigen::Vector3d now = start + static_cast<double>(step - step0) * dt * velocity;
+    min_measured = std::min(min_measured, measured_gap(now));
+    if (step - moved_at >= kMoveEvery && step - step0 < kSteps) {
+      msg.action = ikinqp::obstacle_t::MOVE;
+      for (int k = 0; k < 3; ++k) msg.position[k] = now[k];
+      lcm.publish(sc.lcm.obstacle_channel, &msg);
+      moved_at = step;
+    }
+    return step - step0 >= kSteps;
+  });
+  if (!flown) return fail("the sim did not advance 2000 steps within 120 s");
+  msg.action = ikinqp::obstacle_t::REMOVE;
+  lcm.publish(sc.lcm.obstacle_channel, &msg);
+  const std::int64_t removed_cycle = w.status->cycle;
+  // Give the REMOVE time to arrive, then the loop must go on without the obstacle.
+  std::int64_t obstacle_after = 0;
+  const bool ran = spin(lcm, 60.0, [&] {
+    check();
+    if (w.status->cycle > removed_cycle + 50 &&
+        w.status->min_pair.find("obstacle") != std::string::npos) {
+      ++obstacle_after;
+    }
+    return w.status->cycle > removed_cycle + 1000;
+  });
+  const ikinqp::state_t& st = *w.state;
+  std::printf(
+      "daemon_driver: STATUS min distance %.4f m (%s); with the obstacle %.4f m over %lld "
+      "cycles, largest one-cycle fall %.2f mm; measured gap (STATE, nominal sphere) %.4f m; %lld "
+      "held, %lld softened, %lld "
+      "acceleration-relaxed; contact steps %lld; cycles %lld -> %lld\n",
+      min_all, min_all_pair.c_str(), min_obstacle, static_cast<long long>(obstacle_statuses),
+      1e3 * max_drop, min_measured, static_cast<long long>(held), static_cast<long long>(softened),
+      static_cast<long long>(relaxed), static_cast<long long>(st.contact_steps),
+      static_cast<long long>(removed_cycle), static_cast<long long>(w.status->cycle));
+  if (!ran) return fail("the daemon stopped cycling after the REMOVE");
+  if (obstacle_statuses == 0 || !(min_obstacle < 0.1)) {
+    return fail("the sphere never came within 0.1 m of the arm (vacuous run)");
+  }
+  if (min_obstacle < floor_distance) return fail("the sphere came closer than d_buff - 1 mm");
+  if (min_all < floor_distance) return fail("a pair came closer than d_buff - 1 mm");
+  if (held > 0) return fail("a cycle was HELD");
+  if (st.contact_steps != 0 || st.num_contacts != 0) return fail("the sim saw contacts");
+  if (!(min_measured > 0.0)) return fail("the measured arm went into the nominal sphere");
+  if (obstacle_after > 0) return fail("STATUS still names the obstacle after the REMOVE");
+  if (w.status->outcome != ikinqp::status_t::OK) return fail("STATUS is not OK after the REMOVE");
+  if (w.status->rejected_inputs != rejected_before) return fail("an OBSTACLE message was rejected");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 4) {
     std::fprintf(stderr,
-                 "usage: daemon_driver reach CONFIG URL WAYPOINTS_TOOL | reject CONFIG URL\n");
+                 "usage: daemon_driver reach CONFIG URL WAYPOINTS_TOOL | reject CONFIG URL | "
+                 "obstacle CONFIG URL\n");
     return 2;
   }
   try {
@@ -200,6 +381,7 @@ int main(int argc, char** argv) {
     const ikinqp::config::Scenario sc = ikinqp::config::load_scenario(argv[2]);
     if (mode == "reach" && argc == 5) return reach(sc, argv[3], argv[4]);
     if (mode == "reject") return reject(sc, argv[3]);
+    if (mode == "obstacle") return obstacle(sc, argv[3]);
     std::fprintf(stderr, "daemon_driver: bad arguments\n");
     return 2;
   } catch (const std::exception& e) {
