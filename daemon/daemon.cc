@@ -12,6 +12,7 @@
 #include "ikinqp/qp_io.h"
 #include "ikinqp/so3.h"
 #include "ikinqp_common/controller_setup.h"
+#include "ikinqp_common/obstacle_time.h"
 
 namespace ikinqp::daemon {
 
@@ -206,10 +207,13 @@ Daemon::ObstacleId* Daemon::find_obstacle(int sender) noexcept {
 void Daemon::apply_obstacle(const ObstacleInput& o) noexcept {
   using O = ikinqp::obstacle_t;
   CollisionWorld& world = controller_->collision_world();
-  const Eigen::Isometry3d pose =
-      Eigen::Translation3d(o.position[0], o.position[1], o.position[2]) *
-      Eigen::Quaterniond(o.orientation[0], o.orientation[1], o.orientation[2], o.orientation[3]);
   const Eigen::Vector3d velocity(o.velocity[0], o.velocity[1], o.velocity[2]);
+  // Moved on from the time it holds at to the newest STATE, as the sim does.
+  const double lead = config::obstacle_lead(o.utime, state_.utime);
+  const Eigen::Isometry3d pose =
+      Eigen::Translation3d(Eigen::Vector3d(o.position[0], o.position[1], o.position[2]) +
+                           lead * velocity) *
+      Eigen::Quaterniond(o.orientation[0], o.orientation[1], o.orientation[2], o.orientation[3]);
   ObstacleId* known = find_obstacle(o.id);
   ObstacleStatus result = ObstacleStatus::kOk;
   if (o.action == O::CLEAR) {

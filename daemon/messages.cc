@@ -164,6 +164,7 @@ bool Decoder::check_obstacle(const ikinqp::obstacle_t& msg, ObstacleInput& out,
     return false;
   }
   out = ObstacleInput{};
+  out.utime = msg.utime;
   out.id = msg.id;
   out.action = action;
   out.shape = msg.shape;

@@ -45,6 +45,7 @@ struct WaypointInput {
 };
 
 struct ObstacleInput {
+  std::int64_t utime = 0;  // the time the pose holds at, STATE clock [us]
   std::int32_t id = 0;
   std::int8_t action = 0;               // obstacle_t::ADD ..
   std::int8_t shape = 0;                // obstacle_t::SPHERE ..

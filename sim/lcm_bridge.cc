@@ -59,7 +59,7 @@ void LcmBridge::on_command(const lcm::ReceiveBuffer*, const std::string& channel
 
 void LcmBridge::on_obstacle(const lcm::ReceiveBuffer*, const std::string& channel,
                             const ikinqp::obstacle_t* msg) {
-  const std::string why = apply_obstacle(*msg, sim_.obstacles());
+  const std::string why = apply_obstacle(*msg, sim_.obstacles(), sim_.state().time);
   if (!why.empty()) reject(channel, why);
 }
 

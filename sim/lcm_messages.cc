@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "ikinqp_common/obstacle_time.h"
+
 namespace ikinqp::sim {
 
 ikinqp::state_t to_message(const SimState& s) {
@@ -53,11 +55,14 @@ std::string from_message(const ikinqp::command_t& msg, const std::vector<ArmLayo
   return {};
 }
 
-std::string apply_obstacle(const ikinqp::obstacle_t& msg, ObstaclePool& pool) {
-  const Eigen::Vector3d p(msg.position[0], msg.position[1], msg.position[2]);
+std::string apply_obstacle(const ikinqp::obstacle_t& msg, ObstaclePool& pool, double now) {
+  const Eigen::Vector3d v(msg.velocity[0], msg.velocity[1], msg.velocity[2]);
+  // Moved on from the time it holds at to now, as the daemon does.
+  const double lead = config::obstacle_lead(msg.utime, std::llround(now * 1e6));
+  const Eigen::Vector3d p =
+      Eigen::Vector3d(msg.position[0], msg.position[1], msg.position[2]) + lead * v;
   const Eigen::Quaterniond q(msg.orientation[0], msg.orientation[1], msg.orientation[2],
                              msg.orientation[3]);
-  const Eigen::Vector3d v(msg.velocity[0], msg.velocity[1], msg.velocity[2]);
   switch (msg.action) {
     case ikinqp::obstacle_t::ADD: {
       ObstacleSpec spec;

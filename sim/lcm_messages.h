@@ -18,6 +18,8 @@ std::string from_message(const ikinqp::command_t& msg, const std::vector<ArmLayo
                          Command& out);
 
 // Applies an OBSTACLE message to the pool; returns why it was refused, empty when applied.
-std::string apply_obstacle(const ikinqp::obstacle_t& msg, ObstaclePool& pool);
+// `now` is the sim time [s]: an ADD/MOVE pose stamped a little earlier (utime) is moved on by its
+// velocity to now (ikinqp_common/obstacle_time.h).
+std::string apply_obstacle(const ikinqp::obstacle_t& msg, ObstaclePool& pool, double now = 0.0);
 
 }  // namespace ikinqp::sim

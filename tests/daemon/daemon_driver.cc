@@ -280,6 +280,7 @@ int obstacle(const ikinqp::config::Scenario& sc, const std::string& url) {
   }
   const std::int64_t rejected_before = w.status->rejected_inputs;
   const std::int64_t step0 = w.state->step;
+  msg.utime = w.state->utime;  // the pose holds at this STATE's time
   std::printf(
       "daemon_driver: wrist at (%.3f %.3f %.3f); sphere r %.2f m at (%.3f %.3f %.3f), gap %.3f m, "
       "velocity (%.3f %.3f %.3f) m/s, from step %lld\n",
@@ -322,6 +323,7 @@ int obstacle(const ikinqp::config::Scenario& sc, const std::string& url) {
     min_measured = std::min(min_measured, measured_gap(now));
     if (step - moved_at >= kMoveEvery && step - step0 < kSteps) {
       msg.action = ikinqp::obstacle_t::MOVE;
+      msg.utime = w.state->utime;  // the pose holds at this STATE's time
       for (int k = 0; k < 3; ++k) msg.position[k] = now[k];
       lcm.publish(sc.lcm.obstacle_channel, &msg);
       moved_at = step;
