@@ -83,8 +83,6 @@ QpSolver::QpSolver(int max_n, int max_m, const QpSettings& settings)
       row_value_(Eigen::VectorXd::Zero(max_m_)),
       row_lower_(Eigen::VectorXd::Zero(max_m_)),
       row_upper_(Eigen::VectorXd::Zero(max_m_)),
-      row_lower_scale_(Eigen::VectorXd::Zero(max_m_)),
-      row_upper_scale_(Eigen::VectorXd::Zero(max_m_)),
       row_index_(Eigen::VectorXi::Zero(max_m_)),
       row_slot_(Eigen::VectorXi::Constant(max_m_, -1)),
       x_(Eigen::VectorXd::Zero(max_n_)),
@@ -193,6 +191,7 @@ QpSolver::RowsStatus QpSolver::prepare_rows(const QpProblem& problem) noexcept {
   m_finite_ = 0;
   bool zero_row_infeasible = false;
   const auto A = problem.A();
+  const Eigen::Index lda = A.outerStride();
   for (int i = 0; i < m_; ++i) {
     row_slot_[i] = -1;
     const double lo = problem.lbA()[i];
@@ -201,7 +200,12 @@ QpSolver::RowsStatus QpSolver::prepare_rows(const QpProblem& problem) noexcept {
       continue;  // far collision pairs: free rows cost this check only
     }
     auto column = AT_.col(m_finite_).head(n_);
-    column = A.row(i).transpose();
+    // Plain strided gather: Eigen's row-to-column block copy costs more per row at this size.
+    const double* a = A.data() + i;
+    double* c = column.data();
+    for (int j = 0; j < n_; ++j) {
+      c[j] = a[j * lda];
+    }
     const double norm2 = column.squaredNorm();
     if (!std::isfinite(norm2)) {
       return RowsStatus::kInvalid;
@@ -222,8 +226,6 @@ QpSolver::RowsStatus QpSolver::prepare_rows(const QpProblem& problem) noexcept {
     row_norm_[slot] = norm;
     row_lower_[slot] = lo;
     row_upper_[slot] = hi;
-    row_lower_scale_[slot] = lo == -kInf ? 0.0 : 1.0 / std::max(norm, std::abs(lo));
-    row_upper_scale_[slot] = hi == kInf ? 0.0 : 1.0 / std::max(norm, std::abs(hi));
   }
   return zero_row_infeasible ? RowsStatus::kInfeasible : RowsStatus::kOk;
 }
@@ -441,14 +443,18 @@ bool QpSolver::most_violated(const QpProblem& problem, int& id, int& side) noexc
       }
       const double value = values[s];
       if (value < row_lower_[s]) {
-        const double v = (row_lower_[s] - value) * row_lower_scale_[s];
+        // The scale is formed only for violated rows: most rows never are, and the division is
+        // a large part of the set-up per row.
+        const double v =
+            (row_lower_[s] - value) * (1.0 / std::max(row_norm_[s], std::abs(row_lower_[s])));
         if (v > best) {
           best = v;
           id = row_id;
           side = 1;
         }
       } else if (value > row_upper_[s]) {
-        const double v = (value - row_upper_[s]) * row_upper_scale_[s];
+        const double v =
+            (value - row_upper_[s]) * (1.0 / std::max(row_norm_[s], std::abs(row_upper_[s])));
         if (v > best) {
           best = v;
           id = row_id;
@@ -473,6 +479,7 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
   result_.iteration_limit_hit = false;
   result_.time_limit_hit = false;
   result_.warm_started = false;
+  row_value_known_ = false;
   if (!validate(problem)) {
     return finish(problem, QpStatus::kInvalidInput);
   }
@@ -504,6 +511,7 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
     int side = 0;
     if (!most_violated(problem, p, side)) {
       if (polished || projected) {
+        row_value_known_ = true;  // most_violated() just computed A x at this x
         return finish(problem, QpStatus::kOptimal);
       }
       // The steps x += t z drift off the working set by rounding; project back once and
@@ -660,7 +668,11 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
   // Only finite rows can be violated or carry multipliers; zero rows were checked in set-up.
   const int mf = m_finite_;
   auto ax = work2_.head(mf);
-  ax.noalias() = AT_.topLeftCorner(n, mf).transpose() * x;
+  if (row_value_known_) {
+    ax = row_value_.head(mf);
+  } else {
+    ax.noalias() = AT_.topLeftCorner(n, mf).transpose() * x;
+  }
   for (int s = 0; s < mf; ++s) {
     const int i = row_index_[s];
     const double lo = row_lower_[s];

@@ -130,11 +130,10 @@ class QpSolver {
   Eigen::VectorXd row_value_;  // A x of the finite rows
   Eigen::VectorXd row_lower_;  // lbA, ubA of the finite rows
   Eigen::VectorXd row_upper_;
-  Eigen::VectorXd row_lower_scale_;  // 1 / max(||a_i||, |lbA_i|), 0 when infinite
-  Eigen::VectorXd row_upper_scale_;
   Eigen::VectorXi row_index_;  // finite row -> problem row
   Eigen::VectorXi row_slot_;   // problem row -> finite row, -1 if skipped
   int m_finite_ = 0;
+  bool row_value_known_ = false;  // row_value_ holds A x at the final x (finish() reuses it)
   std::chrono::steady_clock::time_point start_;
   Eigen::VectorXd x_;
   Eigen::VectorXd u_;            // multipliers of the working set (>= 0 for the side used)
