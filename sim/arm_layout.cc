@@ -1,5 +1,7 @@
 #include "arm_layout.h"
 
+#include <cstddef>
+
 #include <limits>
 
 #include "setup_error.h"
@@ -21,7 +23,8 @@ std::vector<ArmLayout> arm_layouts(const mjModel& m, const config::Scenario& sce
       l.dof.push_back(m.jnt_dofadr[j]);
       int actuator = -1;
       for (int k = 0; k < m.nu; ++k) {
-        if (m.actuator_trntype[k] == mjTRN_JOINT && m.actuator_trnid[2 * k] == j) actuator = k;
+        if (m.actuator_trntype[k] == mjTRN_JOINT && m.actuator_trnid[2 * std::ptrdiff_t{k}] == j)
+          actuator = k;
       }
       if (actuator < 0) throw SetupError("MuJoCo model: joint '" + name + "' has no motor");
       l.actuator.push_back(actuator);

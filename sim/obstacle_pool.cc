@@ -1,5 +1,7 @@
 #include "obstacle_pool.h"
 
+#include <cstddef>
+
 #include <cmath>
 
 #include "collision_bits.h"
@@ -28,8 +30,9 @@ ObstaclePool::ObstaclePool(mjModel* m, mjData* d, std::vector<std::string> arms)
     s.body = body;
     s.mocap = m_->body_mocapid[body];
     s.geom = mj_name2id(m_, mjOBJ_GEOM, name.c_str());
-    parked_.emplace_back(d_->mocap_pos[3 * s.mocap], d_->mocap_pos[3 * s.mocap + 1],
-                         d_->mocap_pos[3 * s.mocap + 2]);
+    parked_.emplace_back(d_->mocap_pos[3 * std::ptrdiff_t{s.mocap}],
+                         d_->mocap_pos[3 * std::ptrdiff_t{s.mocap} + 1],
+                         d_->mocap_pos[3 * std::ptrdiff_t{s.mocap} + 2]);
     slots_.push_back(s);
   }
 }
@@ -65,8 +68,8 @@ int ObstaclePool::attached_arm(int geom) const {
 }
 
 Eigen::Isometry3d ObstaclePool::body_pose(int body) const {
-  const mjtNum* p = d_->xpos + 3 * body;
-  const mjtNum* q = d_->xquat + 4 * body;
+  const mjtNum* p = d_->xpos + 3 * std::ptrdiff_t{body};
+  const mjtNum* q = d_->xquat + 4 * std::ptrdiff_t{body};
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
   t.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
@@ -74,8 +77,8 @@ Eigen::Isometry3d ObstaclePool::body_pose(int body) const {
 }
 
 Eigen::Isometry3d ObstaclePool::pose(const Slot& s) const {
-  const mjtNum* p = d_->mocap_pos + 3 * s.mocap;
-  const mjtNum* q = d_->mocap_quat + 4 * s.mocap;
+  const mjtNum* p = d_->mocap_pos + 3 * std::ptrdiff_t{s.mocap};
+  const mjtNum* q = d_->mocap_quat + 4 * std::ptrdiff_t{s.mocap};
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
   t.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
@@ -83,8 +86,8 @@ Eigen::Isometry3d ObstaclePool::pose(const Slot& s) const {
 }
 
 void ObstaclePool::set_pose(const Slot& s, const Eigen::Isometry3d& pose) {
-  mjtNum* p = d_->mocap_pos + 3 * s.mocap;
-  mjtNum* q = d_->mocap_quat + 4 * s.mocap;
+  mjtNum* p = d_->mocap_pos + 3 * std::ptrdiff_t{s.mocap};
+  mjtNum* q = d_->mocap_quat + 4 * std::ptrdiff_t{s.mocap};
   const Eigen::Quaterniond r(pose.rotation());
   p[0] = pose.translation().x();
   p[1] = pose.translation().y();
@@ -145,7 +148,7 @@ std::string ObstaclePool::add(int id, const ObstacleSpec& spec) {
   s->id = id;
   s->carrier = s->carrier_arm = -1;
   s->velocity = spec.velocity;
-  mjtNum* size = m_->geom_size + 3 * s->geom;
+  mjtNum* size = m_->geom_size + 3 * std::ptrdiff_t{s->geom};
   m_->geom_type[s->geom] = type;
   for (int k = 0; k < 3; ++k) size[k] = geom_size[k];
   m_->geom_rbound[s->geom] = rbound;
