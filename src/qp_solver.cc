@@ -549,7 +549,8 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
         const double dot = R_.row(j).segment(j + 1, q - j - 1).dot(r_.segment(j + 1, q - j - 1));
         r_[j] = (d_[j] - dot) / R_(j, j);
       }
-      const double r_floor = 1e-14 * std::max(1.0, r_.head(q).cwiseAbs().maxCoeff());
+      // maxCoeff of an empty vector asserts in Debug builds.
+      const double r_floor = 1e-14 * std::max(1.0, q > 0 ? r_.head(q).cwiseAbs().maxCoeff() : 0.0);
       double t1 = kInf;  // dual step until a working-set multiplier reaches zero
       int k = -1;
       for (int j = 0; j < q; ++j) {
