@@ -10,10 +10,11 @@ foreach(test_source ${IKINQP_SIM_TESTS})
   endif()
 endforeach()
 
-# Rendering needs a display: the test runs under xvfb-run -a and fails (never skips) without one.
+# Rendering needs a display: the test runs under xvfb-run (with-xvfb) and fails (never skips)
+# without one.
 find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)
-  set(IKINQP_SIM_RENDER_COMMAND ${XVFB_RUN} -a $<TARGET_FILE:render_test>)
+  set(IKINQP_SIM_RENDER_COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with-xvfb $<TARGET_FILE:render_test>)
 else()
   set(IKINQP_SIM_RENDER_COMMAND $<TARGET_FILE:render_test>)
 endif()
