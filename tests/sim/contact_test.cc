@@ -11,13 +11,8 @@ namespace ikinqp::sim {
 namespace {
 
 using testing::hold_command;
+using testing::initial_q;
 using testing::scenario;
-
-std::vector<std::vector<double>> initial_q(const config::Scenario& sc) {
-  std::vector<std::vector<double>> q;
-  for (const config::ArmConfig& a : sc.arms) q.push_back(a.q_init);
-  return q;
-}
 
 bool has_pair(const SimState& s, const std::string& a_prefix, const std::string& b) {
   return std::any_of(s.contacts.begin(), s.contacts.end(), [&](const Contact& c) {

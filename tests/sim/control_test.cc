@@ -11,13 +11,8 @@ namespace ikinqp::sim {
 namespace {
 
 using testing::hold_command;
+using testing::initial_q;
 using testing::scenario;
-
-std::vector<std::vector<double>> initial_q(const config::Scenario& sc) {
-  std::vector<std::vector<double>> q;
-  for (const config::ArmConfig& a : sc.arms) q.push_back(a.q_init);
-  return q;
-}
 
 // Worst joint error [rad] holding q_init for 5 s of sim time.
 double hold_error(const config::Scenario& sc) {

@@ -13,6 +13,13 @@ inline config::Scenario scenario(const std::string& name) {
 }
 
 // A command holding every arm at q with zero velocity.
+// Each arm's q_init from the scenario [rad].
+inline std::vector<std::vector<double>> initial_q(const config::Scenario& sc) {
+  std::vector<std::vector<double>> q;
+  for (const config::ArmConfig& a : sc.arms) q.push_back(a.q_init);
+  return q;
+}
+
 inline Command hold_command(const Simulator& sim, const std::vector<std::vector<double>>& q,
                             std::int64_t cycle) {
   Command c;
