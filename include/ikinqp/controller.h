@@ -102,8 +102,7 @@ class Controller {
   // Builds the QP of the current state and desired motion without solving it (for inspection:
   // update() does the same before its solve).
   void build() noexcept;
-  const QpProblem& qp() const noexcept { return qp_; }
-  int collision_row_begin() const noexcept { return 0; }  // row k is candidate pair k
+  const QpProblem& qp() const noexcept { return qp_; }  // row k is candidate pair k
   const QpSolver& solver() const noexcept { return solver_; }
 
   const Eigen::VectorXd& q() const noexcept { return q_; }  // reference position [rad]
