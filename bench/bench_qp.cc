@@ -111,8 +111,9 @@ void run(benchmark::State& state, const SequenceSpec& spec, bool warm) {
   long nwsr = 0;
   long nac = 0;
   long solves = 0;
+  QpProblem p(spec.n, spec.m);
   for (auto _ : state) {
-    const QpProblem& p = sequence[k];
+    p = sequence[k];
     const auto start = std::chrono::steady_clock::now();
     const QpStatus status = solver.solve(p);
     const auto stop = std::chrono::steady_clock::now();

@@ -78,6 +78,8 @@ QpSolver::QpSolver(int max_n, int max_m, const QpSettings& settings)
       L_(Eigen::MatrixXd::Zero(max_n_, max_n_)),
       J_(Eigen::MatrixXd::Zero(max_n_, max_n_)),
       R_(Eigen::MatrixXd::Zero(max_n_, max_n_)),
+      V_(Eigen::MatrixXd::Zero(max_n_, max_n_)),
+      tau_(Eigen::VectorXd::Zero(max_n_)),
       AT_(Eigen::MatrixXd::Zero(max_n_, max_m_)),
       row_norm_(Eigen::VectorXd::Zero(max_m_)),
       row_value_(Eigen::VectorXd::Zero(max_m_)),
@@ -161,22 +163,46 @@ bool QpSolver::factorize(const QpProblem& problem) noexcept {
       }
     }
   }
-  // L^-1 column by column (forward substitution in axpy form), stored transposed: J = L^-T.
+  return true;
+}
+
+void QpSolver::forward_solve(double* v, int from) const noexcept {
+  const int n = n_;
+  const Eigen::Index ld = L_.outerStride();
+  const double* L = L_.data();
+  for (int k = from; k < n; ++k) {
+    const double* col_k = L + k * ld;
+    const double vk = v[k] / col_k[k];
+    v[k] = vk;
+    for (int i = k + 1; i < n; ++i) {
+      v[i] -= vk * col_k[i];
+    }
+  }
+}
+
+void QpSolver::back_solve(double* v) const noexcept {
+  const Eigen::Index ld = L_.outerStride();
+  const double* L = L_.data();
+  for (int k = n_ - 1; k >= 0; --k) {
+    const double* col_k = L + k * ld;
+    double dot = 0.0;
+    for (int i = k + 1; i < n_; ++i) {
+      dot += col_k[i] * v[i];
+    }
+    v[k] = (v[k] - dot) / col_k[k];
+  }
+}
+
+void QpSolver::invert_factor() noexcept {
+  // Column j of L^-1 is L^-1 e_j (zero above j); it is row j of J = L^-T.
+  const int n = n_;
   double* y = work2_.data();
   for (int j = 0; j < n; ++j) {
     for (int i = j; i < n; ++i) {
       y[i] = 0.0;
     }
     y[j] = 1.0;
-    for (int k = j; k < n; ++k) {
-      const double* col_k = L + k * ld;
-      const double yk = y[k] / col_k[k];
-      y[k] = yk;
-      for (int i = k + 1; i < n; ++i) {
-        y[i] -= yk * col_k[i];
-      }
-    }
-    // Row j of J is column j of L^-1 (zero above the diagonal of L^-1).
+    forward_solve(y, j);
     for (int i = 0; i < j; ++i) {
       J_(j, i) = 0.0;
     }
@@ -184,7 +210,24 @@ bool QpSolver::factorize(const QpProblem& problem) noexcept {
       J_(j, i) = y[i];
     }
   }
-  return true;
+}
+
+void QpSolver::reflect(int j, double* v) const noexcept {
+  // H_j = I - tau_j w w' with w = (0..0, 1, V(j+1..n-1, j)).
+  const double tau = tau_[j];
+  if (tau == 0.0) {
+    return;
+  }
+  const double* w = V_.data() + j * V_.outerStride();
+  double dot = v[j];
+  for (int i = j + 1; i < n_; ++i) {
+    dot += w[i] * v[i];
+  }
+  dot *= tau;
+  v[j] -= dot;
+  for (int i = j + 1; i < n_; ++i) {
+    v[i] -= dot * w[i];
+  }
 }
 
 QpSolver::RowsStatus QpSolver::prepare_rows(const QpProblem& problem) noexcept {
@@ -356,9 +399,13 @@ void QpSolver::flip_side(int j) noexcept {
   R_.col(j).head(j + 1) *= -1.0;
 }
 
-void QpSolver::try_previous_working_set(const QpProblem& problem) noexcept {
+bool QpSolver::start_from_guess(const QpProblem& problem, int count) noexcept {
   const int n = n_;
-  for (int k = 0; k < previous_q_ && q_ < n; ++k) {
+  const double tol2 = settings_.dependency_tolerance * settings_.dependency_tolerance;
+  int q = 0;
+  // Left-looking Householder QR of W = L^-1 N, one guessed normal at a time, so a normal that
+  // depends on the ones before it is skipped before it changes anything.
+  for (int k = 0; k < count && q < n; ++k) {
     const int id = previous_id_[k];
     const int side = previous_side_[k];
     if (id >= n && row_slot_[id - n] < 0) {
@@ -367,14 +414,156 @@ void QpSolver::try_previous_working_set(const QpProblem& problem) noexcept {
     if (state_[id] != 0 || std::isinf(constraint_bound(problem, id, side))) {
       continue;
     }
-    compute_d(id, side);
-    const double d2 = d_.segment(q_, n - q_).norm();
-    if (d2 <= settings_.dependency_tolerance * d_.head(n).norm()) {
+    double* w = V_.data() + q * V_.outerStride();
+    int from = 0;
+    if (id < n) {
+      std::fill(w, w + n, 0.0);
+      w[id] = side;
+      from = id;  // L^-1 e_i is zero above i
+    } else {
+      const double* a = AT_.data() + row_slot_[id - n] * AT_.outerStride();
+      for (int i = 0; i < n; ++i) {
+        w[i] = side * a[i];
+      }
+    }
+    forward_solve(w, from);
+    for (int j = 0; j < q; ++j) {
+      reflect(j, w);
+    }
+    double head2 = 0.0;
+    for (int i = 0; i < q; ++i) {
+      head2 += w[i] * w[i];
+    }
+    double tail2 = 0.0;
+    for (int i = q + 1; i < n; ++i) {
+      tail2 += w[i] * w[i];
+    }
+    const double alpha = w[q];
+    const double outside2 = alpha * alpha + tail2;
+    if (!(outside2 > tol2 * (head2 + outside2))) {
+      continue;  // dependent (or not finite): the slot is overwritten by the next normal
+    }
+    if (tail2 == 0.0) {
+      tau_[q] = 0.0;
+    } else {
+      const double beta = alpha >= 0.0 ? -std::sqrt(outside2) : std::sqrt(outside2);
+      tau_[q] = (beta - alpha) / beta;
+      const double scale = 1.0 / (alpha - beta);
+      for (int i = q + 1; i < n; ++i) {
+        w[i] *= scale;
+      }
+      w[q] = beta;
+    }
+    active_id_[q] = id;
+    active_side_[q] = side;
+    state_[id] = side;
+    ++q;
+  }
+  q_ = q;
+  guess_q_ = q;
+
+  // The working set's equality point in y = J^-1 x with J = L^-T Q (see
+  // equality_point_from_working_set): c = Q'L^-1 g, R'y1 = b, y2 = -c2, u = R^-1 (y1 + c1).
+  const auto R = [this](int i, int j) { return V_(i, j); };
+  double* c = z_.data();
+  for (int i = 0; i < n; ++i) {
+    c[i] = problem.g()[i];
+  }
+  forward_solve(c, 0);
+  for (int j = 0; j < q; ++j) {
+    reflect(j, c);
+  }
+  double* y = work_.data();
+  for (int j = 0; j < q; ++j) {
+    const int side = active_side_[j];
+    double dot = 0.0;
+    for (int i = 0; i < j; ++i) {
+      dot += R(i, j) * y[i];
+    }
+    y[j] = (side * constraint_bound(problem, active_id_[j], side) - dot) / R(j, j);
+  }
+  for (int i = q; i < n; ++i) {
+    y[i] = -c[i];
+  }
+  for (int j = q - 1; j >= 0; --j) {
+    double dot = 0.0;
+    for (int i = j + 1; i < q; ++i) {
+      dot += R(j, i) * u_[i];
+    }
+    u_[j] = (y[j] + c[j] - dot) / R(j, j);
+  }
+  double* x = x_.data();
+  for (int i = 0; i < n; ++i) {
+    x[i] = y[i];
+  }
+  for (int j = q - 1; j >= 0; --j) {
+    reflect(j, x);
+  }
+  back_solve(x);
+
+  // Keep the guess only where its multipliers have the right sign; equalities just flip side.
+  const double scale = std::max(1.0, q > 0 ? u_.head(q).cwiseAbs().maxCoeff() : 0.0);
+  bool signs_ok = true;
+  for (int j = 0; j < q; ++j) {
+    if (u_[j] >= 0.0) {
       continue;
     }
-    add_to_working_set(id, side, 0.0);
+    if (is_equality(problem, active_id_[j])) {
+      u_[j] = -u_[j];
+      active_side_[j] = -active_side_[j];
+      state_[active_id_[j]] = active_side_[j];
+      V_.col(j).head(j + 1) *= -1.0;  // the normal's column of R
+    } else if (u_[j] < -1e-12 * scale) {
+      signs_ok = false;
+    }
   }
-  // Keep the guess only where its multipliers have the right sign; equalities just flip side.
+  if (signs_ok) {
+    for (int j = 0; j < q; ++j) {
+      u_[j] = std::max(u_[j], 0.0);
+    }
+  }
+  return signs_ok;
+}
+
+void QpSolver::ensure_factors() noexcept {
+  if (factors_ready_) {
+    return;
+  }
+  factors_ready_ = true;
+  invert_factor();
+  // J = L^-T H_0 ... H_{q-1}: each reflector mixes columns j.. of J.
+  const int n = n_;
+  double* t = work2_.data();
+  for (int j = 0; j < guess_q_; ++j) {
+    const double tau = tau_[j];
+    if (tau == 0.0) {
+      continue;
+    }
+    const auto w = V_.col(j);
+    for (int r = 0; r < n; ++r) {
+      double dot = J_(r, j);
+      for (int i = j + 1; i < n; ++i) {
+        dot += J_(r, i) * w[i];
+      }
+      t[r] = tau * dot;
+    }
+    for (int r = 0; r < n; ++r) {
+      J_(r, j) -= t[r];
+    }
+    for (int i = j + 1; i < n; ++i) {
+      const double wi = w[i];
+      for (int r = 0; r < n; ++r) {
+        J_(r, i) -= t[r] * wi;
+      }
+    }
+  }
+  for (int j = 0; j < guess_q_; ++j) {
+    R_.col(j).head(j + 1) = V_.col(j).head(j + 1);
+  }
+}
+
+void QpSolver::drop_wrong_sign_multipliers(const QpProblem& problem) noexcept {
+  ensure_factors();
   while (q_ > 0) {
     equality_point_from_working_set(problem);
     const double scale = std::max(1.0, u_.head(q_).cwiseAbs().maxCoeff());
@@ -472,6 +661,8 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
   n_ = problem.n();
   m_ = problem.m();
   q_ = 0;
+  guess_q_ = 0;
+  factors_ready_ = false;
   result_.n_ = std::min(n_, max_n_);
   result_.m_ = std::min(m_, max_m_);
   result_.nwsr = 0;
@@ -497,11 +688,11 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
     return finish(problem, QpStatus::kInfeasible);
   }
 
-  if (settings_.warm_start && previous_n_ == n && previous_m_ == m_ && previous_q_ > 0) {
-    result_.warm_started = true;
-    try_previous_working_set(problem);
-  } else {
-    equality_point_from_working_set(problem);
+  const bool warm =
+      settings_.warm_start && previous_n_ == n && previous_m_ == m_ && previous_q_ > 0;
+  result_.warm_started = warm;
+  if (!start_from_guess(problem, warm ? previous_q_ : 0)) {
+    drop_wrong_sign_multipliers(problem);
   }
 
   bool polished = false;
@@ -527,6 +718,7 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
       continue;
     }
     ++result_.iterations;
+    ensure_factors();  // J and R are formed only once a step is needed
     const double bound = side * constraint_bound(problem, p, side);
     double u_plus = 0.0;  // multiplier of p while it enters
     for (;;) {
@@ -614,6 +806,7 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
   }
   if (status == QpStatus::kInfeasible && q_ == 0 && n > 0) {
     // Rejected before iterating (zero row): report the unconstrained minimiser.
+    ensure_factors();
     equality_point_from_working_set(problem);
   }
   x = x_.head(n);

@@ -99,7 +99,11 @@ class QpSolver {
  private:
   // Constraint ids: 0..n-1 are bounds, n..n+m-1 rows. Sides: +1 lower (a'x >= lb), -1 upper.
   bool validate(const QpProblem& problem) const noexcept;
-  bool factorize(const QpProblem& problem) noexcept;
+  bool factorize(const QpProblem& problem) noexcept;  // H = LL'
+  void forward_solve(double* v, int from) const noexcept;  // v = L^-1 v, v[0..from) zero
+  void back_solve(double* v) const noexcept;               // v = L^-T v
+  void invert_factor() noexcept;                           // J = L^-T
+  void reflect(int j, double* v) const noexcept;           // v = H_j v (guess reflector j)
   enum class RowsStatus : std::uint8_t { kOk, kInfeasible, kInvalid };
   RowsStatus prepare_rows(const QpProblem& problem) noexcept;  // compacts the finite rows
   void compute_d(int id, int side) noexcept;                   // d = J' n_p
@@ -110,7 +114,14 @@ class QpSolver {
   bool add_to_working_set(int id, int side, double multiplier) noexcept;
   void drop_from_working_set(int k) noexcept;
   void equality_point_from_working_set(const QpProblem& problem) noexcept;
-  void try_previous_working_set(const QpProblem& problem) noexcept;
+  // Working set from the first `count` constraints of the last solve (none: cold), factored as
+  // L^-1 N = Q [R; 0] with Householder reflectors; sets x and the multipliers of its equality
+  // point. Returns false when a multiplier has the wrong sign.
+  bool start_from_guess(const QpProblem& problem, int count) noexcept;
+  // Forms J = L^-T Q and R from the guess's factors (once per solve): most solves of a slowly
+  // changing sequence end at the guess and never need them.
+  void ensure_factors() noexcept;
+  void drop_wrong_sign_multipliers(const QpProblem& problem) noexcept;
   bool most_violated(const QpProblem& problem, int& id, int& side) noexcept;
   QpStatus finish(const QpProblem& problem, QpStatus status) noexcept;
 
@@ -125,6 +136,10 @@ class QpSolver {
   Eigen::MatrixXd L_;          // Cholesky factor H = LL'
   Eigen::MatrixXd J_;          // L^-T Q: first q columns span the working-set normals
   Eigen::MatrixXd R_;          // q x q upper triangular, J1'N = R
+  Eigen::MatrixXd V_;          // guess: R on and above the diagonal, reflectors below
+  Eigen::VectorXd tau_;        // guess reflector scales
+  int guess_q_ = 0;            // reflectors in V_
+  bool factors_ready_ = false;  // J_ and R_ hold the factors of the working set
   Eigen::MatrixXd AT_;         // finite rows, transposed (n x m_finite), contiguous normals
   Eigen::VectorXd row_norm_;   // ||a_i|| of the finite rows
   Eigen::VectorXd row_value_;  // A x of the finite rows
