@@ -99,7 +99,13 @@ std::vector<QpProblem> drifting_sequence(const SequenceSpec& spec, unsigned seed
   return sequence;
 }
 
-void run(benchmark::State& state, const SequenceSpec& spec, bool warm) {
+// How a solve meets its problem. kRefilled copies it into one QpProblem before the timed solve,
+// as the controller refills its problem every cycle (the data is in cache). kUncached solves the
+// stored problems where they are: 2000 of them exceed the caches, so each solve starts cold.
+enum class Input : bool { kRefilled, kUncached };
+
+void run(benchmark::State& state, const SequenceSpec& spec, bool warm,
+         Input input = Input::kRefilled) {
   const std::vector<QpProblem> sequence = drifting_sequence(spec, 12345);
   QpSettings settings;
   settings.warm_start = warm;
@@ -111,9 +117,12 @@ void run(benchmark::State& state, const SequenceSpec& spec, bool warm) {
   long nwsr = 0;
   long nac = 0;
   long solves = 0;
-  QpProblem p(spec.n, spec.m);
+  QpProblem refilled(spec.n, spec.m);
   for (auto _ : state) {
-    p = sequence[k];
+    if (input == Input::kRefilled) {
+      refilled = sequence[k];
+    }
+    const QpProblem& p = input == Input::kRefilled ? refilled : sequence[k];
     const auto start = std::chrono::steady_clock::now();
     const QpStatus status = solver.solve(p);
     const auto stop = std::chrono::steady_clock::now();
@@ -153,6 +162,9 @@ const SequenceSpec kN14M200{14, 6, 200, 170, 2000};  // 170 far pairs with infin
 void BM_Qp_n14_m30_warm(benchmark::State& state) {
   run(state, kN14M30, true);
 }
+void BM_Qp_n14_m30_warm_uncached(benchmark::State& state) {
+  run(state, kN14M30, true, Input::kUncached);
+}
 void BM_Qp_n14_m30_cold(benchmark::State& state) {
   run(state, kN14M30, false);
 }
@@ -170,6 +182,7 @@ void BM_Qp_n14_m200_mostly_free_cold(benchmark::State& state) {
 }
 
 BENCHMARK(BM_Qp_n14_m30_warm);
+BENCHMARK(BM_Qp_n14_m30_warm_uncached);
 BENCHMARK(BM_Qp_n14_m30_cold);
 BENCHMARK(BM_Qp_n28_m80_warm);
 BENCHMARK(BM_Qp_n28_m80_cold);

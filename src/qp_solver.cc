@@ -79,9 +79,12 @@ QpSolver::QpSolver(int max_n, int max_m, const QpSettings& settings)
       J_(Eigen::MatrixXd::Zero(max_n_, max_n_)),
       R_(Eigen::MatrixXd::Zero(max_n_, max_n_)),
       V_(Eigen::MatrixXd::Zero(max_n_, max_n_)),
+      inv_diag_(Eigen::VectorXd::Zero(max_n_)),
+      perm_(Eigen::VectorXi::LinSpaced(max_n_, 0, max_n_ - 1)),
+      iperm_(Eigen::VectorXi::LinSpaced(max_n_, 0, max_n_ - 1)),
       tau_(Eigen::VectorXd::Zero(max_n_)),
       AT_(Eigen::MatrixXd::Zero(max_n_, max_m_)),
-      row_norm_(Eigen::VectorXd::Zero(max_m_)),
+      row_norm2_(Eigen::VectorXd::Zero(max_m_)),
       row_value_(Eigen::VectorXd::Zero(max_m_)),
       row_lower_(Eigen::VectorXd::Zero(max_m_)),
       row_upper_(Eigen::VectorXd::Zero(max_m_)),
@@ -135,12 +138,14 @@ bool QpSolver::validate(const QpProblem& problem) const noexcept {
 bool QpSolver::factorize(const QpProblem& problem) noexcept {
   const int n = n_;
   const auto H = problem.H();
+  const int* p = perm_.data();
   const Eigen::Index ld = L_.outerStride();
   double* L = L_.data();
-  // Right-looking Cholesky on the lower triangle; every inner loop runs down a contiguous column.
+  // Right-looking Cholesky of P'HP on the lower triangle; every inner loop runs down a
+  // contiguous column.
   for (int j = 0; j < n; ++j) {
     for (int i = j; i < n; ++i) {
-      L[i + j * ld] = H(i, j);
+      L[i + j * ld] = H(p[i], p[j]);
     }
   }
   for (int j = 0; j < n; ++j) {
@@ -152,6 +157,7 @@ bool QpSolver::factorize(const QpProblem& problem) noexcept {
     const double root = std::sqrt(pivot);
     col_j[j] = root;
     const double inv = 1.0 / root;
+    inv_diag_[j] = inv;
     for (int i = j + 1; i < n; ++i) {
       col_j[i] *= inv;
     }
@@ -166,35 +172,34 @@ bool QpSolver::factorize(const QpProblem& problem) noexcept {
   return true;
 }
 
-void QpSolver::forward_solve(double* v, int from) const noexcept {
-  const int n = n_;
+void QpSolver::forward_solve(double* v, int from, int dim) const noexcept {
   const Eigen::Index ld = L_.outerStride();
   const double* L = L_.data();
-  for (int k = from; k < n; ++k) {
+  for (int k = from; k < dim; ++k) {
     const double* col_k = L + k * ld;
-    const double vk = v[k] / col_k[k];
+    const double vk = v[k] * inv_diag_[k];
     v[k] = vk;
-    for (int i = k + 1; i < n; ++i) {
+    for (int i = k + 1; i < dim; ++i) {
       v[i] -= vk * col_k[i];
     }
   }
 }
 
-void QpSolver::back_solve(double* v) const noexcept {
+void QpSolver::back_solve(double* v, int dim) const noexcept {
   const Eigen::Index ld = L_.outerStride();
   const double* L = L_.data();
-  for (int k = n_ - 1; k >= 0; --k) {
+  for (int k = dim - 1; k >= 0; --k) {
     const double* col_k = L + k * ld;
     double dot = 0.0;
-    for (int i = k + 1; i < n_; ++i) {
+    for (int i = k + 1; i < dim; ++i) {
       dot += col_k[i] * v[i];
     }
-    v[k] = (v[k] - dot) / col_k[k];
+    v[k] = (v[k] - dot) * inv_diag_[k];
   }
 }
 
 void QpSolver::invert_factor() noexcept {
-  // Column j of L^-1 is L^-1 e_j (zero above j); it is row j of J = L^-T.
+  // H^-1 = P L^-T L^-1 P', so J = P L^-T: row perm[j] of J is column j of L^-1 (zero above j).
   const int n = n_;
   double* y = work2_.data();
   for (int j = 0; j < n; ++j) {
@@ -202,31 +207,100 @@ void QpSolver::invert_factor() noexcept {
       y[i] = 0.0;
     }
     y[j] = 1.0;
-    forward_solve(y, j);
+    forward_solve(y, j, n);
+    const int row = perm_[j];
     for (int i = 0; i < j; ++i) {
-      J_(j, i) = 0.0;
+      J_(row, i) = 0.0;
     }
     for (int i = j; i < n; ++i) {
-      J_(j, i) = y[i];
+      J_(row, i) = y[i];
     }
   }
 }
 
-void QpSolver::reflect(int j, double* v) const noexcept {
-  // H_j = I - tau_j w w' with w = (0..0, 1, V(j+1..n-1, j)).
+void QpSolver::reflect(int j, double* v, int dim) const noexcept {
+  // H_j = I - tau_j w w' with w = (0..0, 1, V(j+1..dim-1, j)).
   const double tau = tau_[j];
   if (tau == 0.0) {
     return;
   }
   const double* w = V_.data() + j * V_.outerStride();
   double dot = v[j];
-  for (int i = j + 1; i < n_; ++i) {
+  for (int i = j + 1; i < dim; ++i) {
     dot += w[i] * v[i];
   }
   dot *= tau;
   v[j] -= dot;
-  for (int i = j + 1; i < n_; ++i) {
+  for (int i = j + 1; i < dim; ++i) {
     v[i] -= dot * w[i];
+  }
+}
+
+bool QpSolver::qr_append(int q, int dim) noexcept {
+  double* w = V_.data() + q * V_.outerStride();
+  for (int j = 0; j < q; ++j) {
+    reflect(j, w, dim);
+  }
+  double head2 = 0.0;
+  for (int i = 0; i < q; ++i) {
+    head2 += w[i] * w[i];
+  }
+  double tail2 = 0.0;
+  for (int i = q + 1; i < dim; ++i) {
+    tail2 += w[i] * w[i];
+  }
+  const double alpha = w[q];
+  const double outside2 = alpha * alpha + tail2;
+  const double tol = settings_.dependency_tolerance;
+  if (!(outside2 > tol * tol * (head2 + outside2))) {
+    return false;  // in the span of the columns before it (or not finite)
+  }
+  if (tail2 == 0.0) {
+    tau_[q] = 0.0;
+    return true;
+  }
+  const double beta = alpha >= 0.0 ? -std::sqrt(outside2) : std::sqrt(outside2);
+  tau_[q] = (beta - alpha) / beta;
+  const double scale = 1.0 / (alpha - beta);
+  for (int i = q + 1; i < dim; ++i) {
+    w[i] *= scale;
+  }
+  w[q] = beta;
+  return true;
+}
+
+void QpSolver::qr_equality_point(double* c, const double* rhs, int q, int dim) noexcept {
+  // In y = Q'L'P'x (first dim permuted variables) the objective is 1/2|y|^2 + (Q'L^-1 c)'y and
+  // the working set reads R'y1 = rhs: y1 = R^-T rhs, y2 = -c2, u = R^-1 (y1 + c1).
+  forward_solve(c, 0, dim);
+  for (int j = 0; j < q; ++j) {
+    reflect(j, c, dim);
+  }
+  const auto R = [this](int i, int j) { return V_(i, j); };
+  double* y = work_.data();
+  for (int j = 0; j < q; ++j) {
+    double dot = 0.0;
+    for (int i = 0; i < j; ++i) {
+      dot += R(i, j) * y[i];
+    }
+    y[j] = (rhs[j] - dot) / R(j, j);
+  }
+  for (int i = q; i < dim; ++i) {
+    y[i] = -c[i];
+  }
+  for (int j = q - 1; j >= 0; --j) {
+    double dot = 0.0;
+    for (int i = j + 1; i < q; ++i) {
+      dot += R(j, i) * u_[i];
+    }
+    u_[j] = (y[j] + c[j] - dot) / R(j, j);
+  }
+  for (int j = q - 1; j >= 0; --j) {
+    reflect(j, y, dim);
+  }
+  back_solve(y, dim);
+  for (int k = 0; k < dim; ++k) {
+    x_[perm_[k]] = y[k];
   }
 }
 
@@ -242,14 +316,27 @@ QpSolver::RowsStatus QpSolver::prepare_rows(const QpProblem& problem) noexcept {
     if (lo == -kInf && hi == kInf) {
       continue;  // far collision pairs: free rows cost this check only
     }
-    auto column = AT_.col(m_finite_).head(n_);
-    // Plain strided gather: Eigen's row-to-column block copy costs more per row at this size.
+    // Plain strided gather with the norm summed on the way (two sums, to halve the add chain):
+    // reading the column back after the stores would stall on store forwarding.
     const double* a = A.data() + i;
-    double* c = column.data();
-    for (int j = 0; j < n_; ++j) {
-      c[j] = a[j * lda];
+    double* c = AT_.data() + m_finite_ * AT_.outerStride();
+    double sum0 = 0.0;
+    double sum1 = 0.0;
+    int j = 0;
+    for (; j + 1 < n_; j += 2) {
+      const double v0 = a[j * lda];
+      const double v1 = a[(j + 1) * lda];
+      c[j] = v0;
+      c[j + 1] = v1;
+      sum0 += v0 * v0;
+      sum1 += v1 * v1;
     }
-    const double norm2 = column.squaredNorm();
+    if (j < n_) {
+      const double v = a[j * lda];
+      c[j] = v;
+      sum0 += v * v;
+    }
+    const double norm2 = sum0 + sum1;
     if (!std::isfinite(norm2)) {
       return RowsStatus::kInvalid;
     }
@@ -265,8 +352,7 @@ QpSolver::RowsStatus QpSolver::prepare_rows(const QpProblem& problem) noexcept {
     const int slot = m_finite_++;
     row_slot_[i] = slot;
     row_index_[slot] = i;
-    const double norm = std::sqrt(norm2);
-    row_norm_[slot] = norm;
+    row_norm2_[slot] = norm2;  // the root is taken only for rows that need a scale
     row_lower_[slot] = lo;
     row_upper_[slot] = hi;
   }
@@ -383,6 +469,10 @@ void QpSolver::equality_point_from_working_set(const QpProblem& problem) noexcep
   }
 }
 
+double QpSolver::row_scale(int slot, double bound) const noexcept {
+  return std::max(std::sqrt(row_norm2_[slot]), std::abs(bound));
+}
+
 bool QpSolver::is_equality(const QpProblem& problem, int id) const noexcept {
   if (id < n_) {
     return problem.lb()[id] == problem.ub()[id];
@@ -399,13 +489,10 @@ void QpSolver::flip_side(int j) noexcept {
   R_.col(j).head(j + 1) *= -1.0;
 }
 
-bool QpSolver::start_from_guess(const QpProblem& problem, int count) noexcept {
+int QpSolver::select_guess(const QpProblem& problem, int count) noexcept {
   const int n = n_;
-  const double tol2 = settings_.dependency_tolerance * settings_.dependency_tolerance;
-  int q = 0;
-  // Left-looking Householder QR of W = L^-1 N, one guessed normal at a time, so a normal that
-  // depends on the ones before it is skipped before it changes anything.
-  for (int k = 0; k < count && q < n; ++k) {
+  int kept = 0;
+  for (int k = 0; k < count; ++k) {
     const int id = previous_id_[k];
     const int side = previous_side_[k];
     if (id >= n && row_slot_[id - n] < 0) {
@@ -414,46 +501,137 @@ bool QpSolver::start_from_guess(const QpProblem& problem, int count) noexcept {
     if (state_[id] != 0 || std::isinf(constraint_bound(problem, id, side))) {
       continue;
     }
+    state_[id] = side;
+    previous_id_[kept] = id;
+    previous_side_[kept] = side;
+    ++kept;
+  }
+  // Variables at a guessed bound go last: the leading block of the factor of P'HP is then the
+  // factor of H over the free variables, and L^-1 e_i of a guessed bound is short.
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    if (state_[i] == 0) {
+      perm_[k++] = i;
+    }
+  }
+  n_free_ = k;
+  for (int j = 0; j < kept; ++j) {
+    if (previous_id_[j] < n) {
+      perm_[k++] = previous_id_[j];
+    }
+  }
+  for (int j = 0; j < n; ++j) {
+    iperm_[perm_[j]] = j;
+  }
+  for (int j = 0; j < kept; ++j) {
+    state_[previous_id_[j]] = 0;
+  }
+  return kept;
+}
+
+bool QpSolver::solve_with_bounds_fixed(const QpProblem& problem, int count) noexcept {
+  const int n = n_;
+  const int f = n_free_;
+  const int* p = perm_.data();
+  const auto H = problem.H();
+  const auto g = problem.g();
+  for (int k = 0; k < count; ++k) {
+    const int id = previous_id_[k];
+    if (id < n) {
+      x_[id] = constraint_bound(problem, id, previous_side_[k]);
+    }
+  }
+  // Over the free variables: min 1/2 x'H_FF x + (g_F + H_FB x_B)'x s.t. the guessed rows.
+  double* c = z_.data();
+  for (int k = 0; k < f; ++k) {
+    c[k] = g[p[k]];
+  }
+  for (int b = f; b < n; ++b) {
+    const double xb = x_[p[b]];
+    const double* h = H.data() + p[b] * H.outerStride();
+    for (int k = 0; k < f; ++k) {
+      c[k] += h[p[k]] * xb;
+    }
+  }
+  double* rhs = work2_.data();
+  int q = 0;
+  for (int k = 0; k < count; ++k) {
+    const int id = previous_id_[k];
+    if (id < n) {
+      continue;
+    }
+    if (q == f) {
+      return false;
+    }
+    const int side = previous_side_[k];
+    const double* a = AT_.data() + row_slot_[id - n] * AT_.outerStride();
+    double* w = V_.data() + q * V_.outerStride();
+    for (int i = 0; i < f; ++i) {
+      w[i] = side * a[p[i]];
+    }
+    forward_solve(w, 0, f);
+    if (!qr_append(q, f)) {
+      return false;  // the general path decides which of the dependent rows to keep
+    }
+    double b = constraint_bound(problem, id, side);
+    for (int i = f; i < n; ++i) {
+      b -= a[p[i]] * x_[p[i]];
+    }
+    rhs[q] = side * b;
+    active_id_[q] = id;
+    active_side_[q] = side;
+    state_[id] = side;
+    ++q;
+  }
+  qr_equality_point(c, rhs, q, f);
+  // Bound multipliers from stationarity: Hx + g = sum side_j u_j n_j.
+  const int rows = q;
+  for (int k = 0; k < count; ++k) {
+    const int id = previous_id_[k];
+    if (id >= n) {
+      continue;
+    }
+    const int side = previous_side_[k];
+    double y = H.col(id).dot(x_.head(n)) + g[id];
+    for (int j = 0; j < rows; ++j) {
+      const int slot = row_slot_[active_id_[j] - n];
+      y -= active_side_[j] * u_[j] * AT_(id, slot);
+    }
+    active_id_[q] = id;
+    active_side_[q] = side;
+    u_[q] = side * y;
+    state_[id] = side;
+    ++q;
+  }
+  q_ = q;
+  return check_signs(problem, 0);
+}
+
+bool QpSolver::start_from_guess(const QpProblem& problem, int count) noexcept {
+  const int n = n_;
+  const int* p = perm_.data();
+  double* rhs = work2_.data();
+  int q = 0;
+  for (int k = 0; k < count && q < n; ++k) {
+    const int id = previous_id_[k];
+    const int side = previous_side_[k];
     double* w = V_.data() + q * V_.outerStride();
     int from = 0;
     if (id < n) {
+      from = iperm_[id];  // L^-1 e_i is zero above i
       std::fill(w, w + n, 0.0);
-      w[id] = side;
-      from = id;  // L^-1 e_i is zero above i
+      w[from] = side;
     } else {
       const double* a = AT_.data() + row_slot_[id - n] * AT_.outerStride();
       for (int i = 0; i < n; ++i) {
-        w[i] = side * a[i];
+        w[i] = side * a[p[i]];
       }
     }
-    forward_solve(w, from);
-    for (int j = 0; j < q; ++j) {
-      reflect(j, w);
+    forward_solve(w, from, n);
+    if (!qr_append(q, n)) {
+      continue;  // dependent: the slot is overwritten by the next normal
     }
-    double head2 = 0.0;
-    for (int i = 0; i < q; ++i) {
-      head2 += w[i] * w[i];
-    }
-    double tail2 = 0.0;
-    for (int i = q + 1; i < n; ++i) {
-      tail2 += w[i] * w[i];
-    }
-    const double alpha = w[q];
-    const double outside2 = alpha * alpha + tail2;
-    if (!(outside2 > tol2 * (head2 + outside2))) {
-      continue;  // dependent (or not finite): the slot is overwritten by the next normal
-    }
-    if (tail2 == 0.0) {
-      tau_[q] = 0.0;
-    } else {
-      const double beta = alpha >= 0.0 ? -std::sqrt(outside2) : std::sqrt(outside2);
-      tau_[q] = (beta - alpha) / beta;
-      const double scale = 1.0 / (alpha - beta);
-      for (int i = q + 1; i < n; ++i) {
-        w[i] *= scale;
-      }
-      w[q] = beta;
-    }
+    rhs[q] = side * constraint_bound(problem, id, side);
     active_id_[q] = id;
     active_side_[q] = side;
     state_[id] = side;
@@ -461,47 +639,17 @@ bool QpSolver::start_from_guess(const QpProblem& problem, int count) noexcept {
   }
   q_ = q;
   guess_q_ = q;
-
-  // The working set's equality point in y = J^-1 x with J = L^-T Q (see
-  // equality_point_from_working_set): c = Q'L^-1 g, R'y1 = b, y2 = -c2, u = R^-1 (y1 + c1).
-  const auto R = [this](int i, int j) { return V_(i, j); };
   double* c = z_.data();
-  for (int i = 0; i < n; ++i) {
-    c[i] = problem.g()[i];
+  for (int k = 0; k < n; ++k) {
+    c[k] = problem.g()[p[k]];
   }
-  forward_solve(c, 0);
-  for (int j = 0; j < q; ++j) {
-    reflect(j, c);
-  }
-  double* y = work_.data();
-  for (int j = 0; j < q; ++j) {
-    const int side = active_side_[j];
-    double dot = 0.0;
-    for (int i = 0; i < j; ++i) {
-      dot += R(i, j) * y[i];
-    }
-    y[j] = (side * constraint_bound(problem, active_id_[j], side) - dot) / R(j, j);
-  }
-  for (int i = q; i < n; ++i) {
-    y[i] = -c[i];
-  }
-  for (int j = q - 1; j >= 0; --j) {
-    double dot = 0.0;
-    for (int i = j + 1; i < q; ++i) {
-      dot += R(j, i) * u_[i];
-    }
-    u_[j] = (y[j] + c[j] - dot) / R(j, j);
-  }
-  double* x = x_.data();
-  for (int i = 0; i < n; ++i) {
-    x[i] = y[i];
-  }
-  for (int j = q - 1; j >= 0; --j) {
-    reflect(j, x);
-  }
-  back_solve(x);
+  qr_equality_point(c, rhs, q, n);
+  return check_signs(problem, q);
+}
 
+bool QpSolver::check_signs(const QpProblem& problem, int qr_columns) noexcept {
   // Keep the guess only where its multipliers have the right sign; equalities just flip side.
+  const int q = q_;
   const double scale = std::max(1.0, q > 0 ? u_.head(q).cwiseAbs().maxCoeff() : 0.0);
   bool signs_ok = true;
   for (int j = 0; j < q; ++j) {
@@ -512,7 +660,9 @@ bool QpSolver::start_from_guess(const QpProblem& problem, int count) noexcept {
       u_[j] = -u_[j];
       active_side_[j] = -active_side_[j];
       state_[active_id_[j]] = active_side_[j];
-      V_.col(j).head(j + 1) *= -1.0;  // the normal's column of R
+      if (j < qr_columns) {
+        V_.col(j).head(j + 1) *= -1.0;  // the normal's column of R
+      }
     } else if (u_[j] < -1e-12 * scale) {
       signs_ok = false;
     }
@@ -564,9 +714,10 @@ void QpSolver::ensure_factors() noexcept {
 
 void QpSolver::drop_wrong_sign_multipliers(const QpProblem& problem) noexcept {
   ensure_factors();
-  while (q_ > 0) {
+  for (;;) {
+    // Also after the last drop: x must be the equality point of the set that is kept.
     equality_point_from_working_set(problem);
-    const double scale = std::max(1.0, u_.head(q_).cwiseAbs().maxCoeff());
+    const double scale = std::max(1.0, q_ > 0 ? u_.head(q_).cwiseAbs().maxCoeff() : 0.0);
     int worst = -1;
     double worst_value = -1e-12 * scale;
     for (int j = 0; j < q_; ++j) {
@@ -632,18 +783,14 @@ bool QpSolver::most_violated(const QpProblem& problem, int& id, int& side) noexc
       }
       const double value = values[s];
       if (value < row_lower_[s]) {
-        // The scale is formed only for violated rows: most rows never are, and the division is
-        // a large part of the set-up per row.
-        const double v =
-            (row_lower_[s] - value) * (1.0 / std::max(row_norm_[s], std::abs(row_lower_[s])));
+        const double v = (row_lower_[s] - value) / row_scale(s, row_lower_[s]);
         if (v > best) {
           best = v;
           id = row_id;
           side = 1;
         }
       } else if (value > row_upper_[s]) {
-        const double v =
-            (value - row_upper_[s]) * (1.0 / std::max(row_norm_[s], std::abs(row_upper_[s])));
+        const double v = (value - row_upper_[s]) / row_scale(s, row_upper_[s]);
         if (v > best) {
           best = v;
           id = row_id;
@@ -676,22 +823,34 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
   }
   const int n = n_;
   state_.head(n + m_).setZero();
-  if (!factorize(problem)) {
-    const bool finite = problem.H().allFinite();
-    return finish(problem, finite ? QpStatus::kNumericalFailure : QpStatus::kInvalidInput);
-  }
   const RowsStatus rows = prepare_rows(problem);
   if (rows == RowsStatus::kInvalid) {
     return finish(problem, QpStatus::kInvalidInput);
   }
+  const bool warm = settings_.warm_start && rows == RowsStatus::kOk && previous_n_ == n &&
+                    previous_m_ == m_ && previous_q_ > 0;
+  result_.warm_started = warm;
+  const int count = select_guess(problem, warm ? previous_q_ : 0);
+  if (!factorize(problem)) {
+    const bool finite = problem.H().allFinite();
+    return finish(problem, finite ? QpStatus::kNumericalFailure : QpStatus::kInvalidInput);
+  }
   if (rows == RowsStatus::kInfeasible) {
     return finish(problem, QpStatus::kInfeasible);
   }
-
-  const bool warm =
-      settings_.warm_start && previous_n_ == n && previous_m_ == m_ && previous_q_ > 0;
-  result_.warm_started = warm;
-  if (!start_from_guess(problem, warm ? previous_q_ : 0)) {
+  if (n_free_ < n) {
+    // Most solves of a slowly changing sequence end at the guess: check it on the free
+    // variables alone first, which is cheaper than the general start below.
+    int p = -1;
+    int side = 0;
+    if (solve_with_bounds_fixed(problem, count) && !most_violated(problem, p, side)) {
+      row_value_known_ = true;
+      return finish(problem, QpStatus::kOptimal);
+    }
+    state_.head(n + m_).setZero();
+    q_ = 0;
+  }
+  if (!start_from_guess(problem, count)) {
     drop_wrong_sign_multipliers(problem);
   }
 
@@ -871,19 +1030,19 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
     const int i = row_index_[s];
     const double lo = row_lower_[s];
     const double hi = row_upper_[s];
-    const double norm = std::max(1.0, row_norm_[s]);
-    if (lo > -kInf) {
-      primal = std::max(primal, (lo - ax[s]) / std::max(norm, std::abs(lo)));
+    // Scales are formed only where a term is nonzero (a violated or an active row).
+    if (lo - ax[s] > 0.0) {
+      primal = std::max(primal, (lo - ax[s]) / std::max(1.0, row_scale(s, lo)));
     }
-    if (hi < kInf) {
-      primal = std::max(primal, (ax[s] - hi) / std::max(norm, std::abs(hi)));
+    if (ax[s] - hi > 0.0) {
+      primal = std::max(primal, (ax[s] - hi) / std::max(1.0, row_scale(s, hi)));
     }
     if (ya[i] > 0.0) {
-      complementarity =
-          std::max(complementarity, ya[i] * std::abs(ax[s] - lo) / std::max(norm, std::abs(lo)));
+      complementarity = std::max(complementarity,
+                                 ya[i] * std::abs(ax[s] - lo) / std::max(1.0, row_scale(s, lo)));
     } else if (ya[i] < 0.0) {
-      complementarity =
-          std::max(complementarity, -ya[i] * std::abs(hi - ax[s]) / std::max(norm, std::abs(hi)));
+      complementarity = std::max(complementarity,
+                                 -ya[i] * std::abs(hi - ax[s]) / std::max(1.0, row_scale(s, hi)));
     }
   }
   res.kkt.primal_feasibility = std::max(primal, 0.0);

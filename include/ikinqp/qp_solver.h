@@ -99,27 +99,42 @@ class QpSolver {
  private:
   // Constraint ids: 0..n-1 are bounds, n..n+m-1 rows. Sides: +1 lower (a'x >= lb), -1 upper.
   bool validate(const QpProblem& problem) const noexcept;
-  bool factorize(const QpProblem& problem) noexcept;  // H = LL'
-  void forward_solve(double* v, int from) const noexcept;  // v = L^-1 v, v[0..from) zero
-  void back_solve(double* v) const noexcept;               // v = L^-T v
-  void invert_factor() noexcept;                           // J = L^-T
-  void reflect(int j, double* v) const noexcept;           // v = H_j v (guess reflector j)
+  bool factorize(const QpProblem& problem) noexcept;  // P'HP = LL' with P from perm_
+  // With L of P'HP (the leading dim x dim block of it when dim < n):
+  void forward_solve(double* v, int from, int dim) const noexcept;  // v = L^-1 v, v[..from) = 0
+  void back_solve(double* v, int dim) const noexcept;               // v = L^-T v
+  void invert_factor() noexcept;                                    // J = P L^-T
+  void reflect(int j, double* v, int dim) const noexcept;  // v = H_j v (reflector j in V_)
+  // Householder step on column q of V_ (already L^-1 n): R column q and reflector q. Returns
+  // false when the column lies in the span of columns 0..q-1.
+  bool qr_append(int q, int dim) noexcept;
+  // Equality point of the q normals in V_ for the first dim permuted variables: x (scattered by
+  // perm_) and u. c holds the linear term (overwritten), rhs the right-hand sides.
+  void qr_equality_point(double* c, const double* rhs, int q, int dim) noexcept;
   enum class RowsStatus : std::uint8_t { kOk, kInfeasible, kInvalid };
   RowsStatus prepare_rows(const QpProblem& problem) noexcept;  // compacts the finite rows
   void compute_d(int id, int side) noexcept;                   // d = J' n_p
   double constraint_value(int id) const noexcept;              // x_i or a_i'x at the current x
   double constraint_bound(const QpProblem& problem, int id, int side) const noexcept;
+  double row_scale(int slot, double bound) const noexcept;  // max(||a||, |bound|)
   bool is_equality(const QpProblem& problem, int id) const noexcept;
   void flip_side(int j) noexcept;  // equality in the working set: use its other side
   bool add_to_working_set(int id, int side, double multiplier) noexcept;
   void drop_from_working_set(int k) noexcept;
   void equality_point_from_working_set(const QpProblem& problem) noexcept;
-  // Working set from the first `count` constraints of the last solve (none: cold), factored as
-  // L^-1 N = Q [R; 0] with Householder reflectors; sets x and the multipliers of its equality
-  // point. Returns false when a multiplier has the wrong sign.
+  // Drops the unusable entries of the last working set (free rows, infinite bounds), keeps the
+  // first `count` others, and orders the variables free first, then guessed bounds.
+  int select_guess(const QpProblem& problem, int count) noexcept;
+  // The guess's equality point with its bounds fixed: factors over the free variables only,
+  // bound multipliers from stationarity. False when a row is dependent or a sign is wrong.
+  bool solve_with_bounds_fixed(const QpProblem& problem, int count) noexcept;
+  // The guess as a working set of the full problem, factored as L^-1 P'N = Q [R; 0] (dependent
+  // normals skipped); sets x and u of its equality point. False when a multiplier has the
+  // wrong sign.
   bool start_from_guess(const QpProblem& problem, int count) noexcept;
-  // Forms J = L^-T Q and R from the guess's factors (once per solve): most solves of a slowly
-  // changing sequence end at the guess and never need them.
+  // Flips equalities with a negative multiplier; true when no inequality's is below -1e-12.
+  bool check_signs(const QpProblem& problem, int qr_columns) noexcept;
+  // Forms J = P L^-T Q and R from the guess's factors (once per solve), for the first step.
   void ensure_factors() noexcept;
   void drop_wrong_sign_multipliers(const QpProblem& problem) noexcept;
   bool most_violated(const QpProblem& problem, int& id, int& side) noexcept;
@@ -133,15 +148,19 @@ class QpSolver {
   int n_ = 0;
   int m_ = 0;
   int q_ = 0;                  // working-set size
-  Eigen::MatrixXd L_;          // Cholesky factor H = LL'
-  Eigen::MatrixXd J_;          // L^-T Q: first q columns span the working-set normals
+  Eigen::MatrixXd L_;          // Cholesky factor P'HP = LL'
+  Eigen::MatrixXd J_;          // P L^-T Q: first q columns span the working-set normals
   Eigen::MatrixXd R_;          // q x q upper triangular, J1'N = R
   Eigen::MatrixXd V_;          // guess: R on and above the diagonal, reflectors below
+  Eigen::VectorXd inv_diag_;   // 1 / L_kk
+  Eigen::VectorXi perm_;       // factor position -> variable: free ones, then guessed bounds
+  Eigen::VectorXi iperm_;      // variable -> factor position
+  int n_free_ = 0;             // variables not at a guessed bound
   Eigen::VectorXd tau_;        // guess reflector scales
   int guess_q_ = 0;            // reflectors in V_
   bool factors_ready_ = false;  // J_ and R_ hold the factors of the working set
   Eigen::MatrixXd AT_;         // finite rows, transposed (n x m_finite), contiguous normals
-  Eigen::VectorXd row_norm_;   // ||a_i|| of the finite rows
+  Eigen::VectorXd row_norm2_;  // ||a_i||^2 of the finite rows
   Eigen::VectorXd row_value_;  // A x of the finite rows
   Eigen::VectorXd row_lower_;  // lbA, ubA of the finite rows
   Eigen::VectorXd row_upper_;

@@ -730,6 +730,62 @@ TEST(QpSolver, WarmStartGivesColdAnswersWithFewerChanges) {
   EXPECT_FALSE(warm.result().warm_started);
 }
 
+// Random problems (equalities, free rows, conditioning to 1e8, duplicated rows) each perturbed
+// step by step, from tiny changes (the last working set stays optimal) to large ones (it does
+// not): every warm-started answer is a KKT point with the cold-start objective.
+TEST(QpSolver, WarmStartOnPerturbedRandomProblemsMeetsKkt) {
+  std::mt19937 rng(20261213);
+  std::uniform_int_distribution<int> pick_n(1, 24);
+  std::uniform_int_distribution<int> pick_m(0, 48);
+  std::uniform_int_distribution<int> pick_cond(0, 8);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  QpSolver warm(24, 48, untimed());
+  QpSolver cold(24, 48, untimed(false));
+  int unchanged = 0;  // warm solves that kept the last working set as it was
+  int changed = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    const int n = pick_n(rng);
+    const int m = pick_m(rng);
+    ProblemOptions options;
+    options.log10_condition = pick_cond(rng);
+    options.equality_fraction = 0.1;
+    QpProblem p = random_problem(rng, n, m, options);
+    if (trial % 5 == 0 && m >= 2) {
+      p.A().row(1) = p.A().row(0);  // a dependent pair, both possibly active
+      p.lbA()[1] = p.lbA()[0];
+      p.ubA()[1] = p.ubA()[0];
+    }
+    warm.reset_warm_start();
+    const Eigen::MatrixXd H0 = p.H();
+    for (int step = 0; step < 12; ++step) {
+      const double size = step % 3 == 0 ? 1e-1 : (step % 3 == 1 ? 1e-3 : 1e-7);
+      Eigen::MatrixXd E = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return normal(rng); });
+      p.H() = H0 + size * H0.norm() / n * 0.5 * (E * E.transpose()) / n;  // stays convex
+      for (int i = 0; i < n; ++i) {
+        p.g()[i] += size * (1.0 + std::abs(p.g()[i])) * normal(rng);
+      }
+      for (int r = 0; r < m; ++r) {
+        const double shift = size * (1.0 + p.A().row(r).norm()) * normal(rng);
+        p.lbA()[r] = p.lbA()[r] == p.ubA()[r] ? p.lbA()[r] : p.lbA()[r] - std::abs(shift);
+      }
+      ASSERT_EQ(cold.solve(p), QpStatus::kOptimal) << "trial " << trial << " step " << step;
+      ASSERT_EQ(warm.solve(p), QpStatus::kOptimal) << "trial " << trial << " step " << step;
+      ASSERT_TRUE(check_kkt(p, warm.result(), 1e-8))
+          << "trial " << trial << " step " << step << " n " << n << " m " << m;
+      const double f_cold = cold.result().objective;
+      ASSERT_NEAR(warm.result().objective, f_cold, 1e-8 * std::max(1.0, std::abs(f_cold)))
+          << "trial " << trial << " step " << step;
+      if (step > 0 && warm.result().nac > 0) {
+        (warm.result().nwsr == 0 ? unchanged : changed) += 1;
+      }
+    }
+  }
+  std::printf("warm solves with active constraints: %d kept the working set, %d changed it\n",
+              unchanged, changed);
+  EXPECT_GT(unchanged, 1000);  // both ways through a warm start are taken many times
+  EXPECT_GT(changed, 500);
+}
+
 // ---- No heap allocation in solve() -----------------------------------------------------------
 
 TEST(QpSolver, SolveDoesNotAllocate) {
