@@ -1038,8 +1038,8 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
       primal = std::max(primal, (ax[s] - hi) / std::max(1.0, row_scale(s, hi)));
     }
     if (ya[i] > 0.0) {
-      complementarity = std::max(complementarity,
-                                 ya[i] * std::abs(ax[s] - lo) / std::max(1.0, row_scale(s, lo)));
+      complementarity =
+          std::max(complementarity, ya[i] * std::abs(ax[s] - lo) / std::max(1.0, row_scale(s, lo)));
     } else if (ya[i] < 0.0) {
       complementarity = std::max(complementarity,
                                  -ya[i] * std::abs(hi - ax[s]) / std::max(1.0, row_scale(s, hi)));

@@ -104,7 +104,7 @@ class QpSolver {
   void forward_solve(double* v, int from, int dim) const noexcept;  // v = L^-1 v, v[..from) = 0
   void back_solve(double* v, int dim) const noexcept;               // v = L^-T v
   void invert_factor() noexcept;                                    // J = P L^-T
-  void reflect(int j, double* v, int dim) const noexcept;  // v = H_j v (reflector j in V_)
+  void reflect(int j, double* v, int dim) const noexcept;           // v = H_j v (reflector j in V_)
   // Householder step on column q of V_ (already L^-1 n): R column q and reflector q. Returns
   // false when the column lies in the span of columns 0..q-1.
   bool qr_append(int q, int dim) noexcept;
@@ -147,22 +147,22 @@ class QpSolver {
 
   int n_ = 0;
   int m_ = 0;
-  int q_ = 0;                  // working-set size
-  Eigen::MatrixXd L_;          // Cholesky factor P'HP = LL'
-  Eigen::MatrixXd J_;          // P L^-T Q: first q columns span the working-set normals
-  Eigen::MatrixXd R_;          // q x q upper triangular, J1'N = R
-  Eigen::MatrixXd V_;          // guess: R on and above the diagonal, reflectors below
-  Eigen::VectorXd inv_diag_;   // 1 / L_kk
-  Eigen::VectorXi perm_;       // factor position -> variable: free ones, then guessed bounds
-  Eigen::VectorXi iperm_;      // variable -> factor position
-  int n_free_ = 0;             // variables not at a guessed bound
-  Eigen::VectorXd tau_;        // guess reflector scales
-  int guess_q_ = 0;            // reflectors in V_
+  int q_ = 0;                   // working-set size
+  Eigen::MatrixXd L_;           // Cholesky factor P'HP = LL'
+  Eigen::MatrixXd J_;           // P L^-T Q: first q columns span the working-set normals
+  Eigen::MatrixXd R_;           // q x q upper triangular, J1'N = R
+  Eigen::MatrixXd V_;           // guess: R on and above the diagonal, reflectors below
+  Eigen::VectorXd inv_diag_;    // 1 / L_kk
+  Eigen::VectorXi perm_;        // factor position -> variable: free ones, then guessed bounds
+  Eigen::VectorXi iperm_;       // variable -> factor position
+  int n_free_ = 0;              // variables not at a guessed bound
+  Eigen::VectorXd tau_;         // guess reflector scales
+  int guess_q_ = 0;             // reflectors in V_
   bool factors_ready_ = false;  // J_ and R_ hold the factors of the working set
-  Eigen::MatrixXd AT_;         // finite rows, transposed (n x m_finite), contiguous normals
-  Eigen::VectorXd row_norm2_;  // ||a_i||^2 of the finite rows
-  Eigen::VectorXd row_value_;  // A x of the finite rows
-  Eigen::VectorXd row_lower_;  // lbA, ubA of the finite rows
+  Eigen::MatrixXd AT_;          // finite rows, transposed (n x m_finite), contiguous normals
+  Eigen::VectorXd row_norm2_;   // ||a_i||^2 of the finite rows
+  Eigen::VectorXd row_value_;   // A x of the finite rows
+  Eigen::VectorXd row_lower_;   // lbA, ubA of the finite rows
   Eigen::VectorXd row_upper_;
   Eigen::VectorXi row_index_;  // finite row -> problem row
   Eigen::VectorXi row_slot_;   // problem row -> finite row, -1 if skipped
