@@ -36,7 +36,9 @@ void run_cycles(benchmark::State& state, const std::string& name, bool paper) {
   std::vector<ikinqp::testing::SphereWaypoints> streams;
   for (int a = 0; a < c->num_arms(); ++a) streams.emplace_back(sc.waypoints, 100 + a);
   std::vector<double> cycle;
+  std::vector<double> solve;  // the QP solves of each cycle
   cycle.reserve(200000);
+  solve.reserve(200000);
   double nwsr = 0, nac = 0, rows = 0, checked = 0;
   for (auto _ : state) {
     for (int a = 0; a < c->num_arms(); ++a) {
@@ -46,6 +48,7 @@ void run_cycles(benchmark::State& state, const std::string& name, bool paper) {
     c->update();
     const ikinqp::CycleStats& s = c->stats();
     cycle.push_back(s.cycle_time);
+    solve.push_back(s.solve_time);
     nwsr += s.nwsr;
     nac += s.nac;
     rows += s.collision_rows;
@@ -55,6 +58,7 @@ void run_cycles(benchmark::State& state, const std::string& name, bool paper) {
   const double median = percentile(cycle, 0.5);
   state.counters["median_us"] = 1e6 * median;
   state.counters["p99_us"] = 1e6 * percentile(cycle, 0.99);
+  state.counters["qp_median_us"] = 1e6 * percentile(solve, 0.5);
   state.counters["nWSR"] = nwsr / n;
   state.counters["NAC"] = nac / n;
   state.counters["rows"] = rows / n;
