@@ -11,6 +11,7 @@ target_include_directories(daemon_ring_test PRIVATE ${PROJECT_SOURCE_DIR}/daemon
 ikinqp_daemon_test(messages_test ikinqp_daemon_io)
 ikinqp_daemon_test(options_test ikinqp_daemon_io ikinqp_tools)
 ikinqp_daemon_test(sphere_waypoints_test ikinqp_tools)
+ikinqp_daemon_test(realtime_test ikinqp_daemon_io)
 
 # Tests of the whole daemon: only once the controller is there.
 if(TARGET ikinqp_daemon)
@@ -45,4 +46,12 @@ if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
         --service "$<TARGET_FILE:ikinqp-daemon> --config ${config} --lockstep --lcm-url '${daemon_test_url}'"
         -- $<TARGET_FILE:daemon_driver> ${mode} ${driver_args})
   endforeach()
+  # Real time, both processes paced by their clocks; the driver stops each in turn (the sim must
+  # come first: the driver finds the pids in NETNS_RUN_PIDS in this order).
+  set(config ${PROJECT_SOURCE_DIR}/config/scenario1_floor.yaml)
+  add_test(NAME process.daemon_faults
+    COMMAND ${daemon_netns_run} --timeout 120
+      --service "$<TARGET_FILE:ikinqp-sim> --config ${config} --realtime --lcm-url '${daemon_test_url}'"
+      --service "$<TARGET_FILE:ikinqp-daemon> --config ${config} --lcm-url '${daemon_test_url}'"
+      -- $<TARGET_FILE:daemon_driver> faults ${config} ${daemon_test_url})
 endif()

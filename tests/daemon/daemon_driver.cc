@@ -14,7 +14,15 @@
 //                                                    d_buff (1 mm slack), the sphere came within
 //                                                    0.1 m, nothing was HELD, the sim saw no
 //                                                    contact and the cycles go on after REMOVE
+//   daemon_driver faults CONFIG URL                  real time (no lockstep), services sim then
+//                                                    daemon: stops the daemon for 0.3 s (SIGSTOP),
+//                                                    then the sim; passes when the sim held
+//                                                    position for want of COMMAND, STATUS counted
+//                                                    the overrun, said STALE_STATE while the sim
+//                                                    was stopped, and both went back to OK
 // Exit 0 on success, 1 with a message on failure or timeout.
+#include <signal.h>
+#include <sys/types.h>
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
@@ -28,6 +36,7 @@
 #include <ikinqp/waypoint_t.hpp>
 #include <limits>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -369,13 +378,82 @@ int obstacle(const ikinqp::config::Scenario& sc, const std::string& url) {
   return 0;
 }
 
+// Stops `pid` for `seconds` of wall time while handling LCM and calling `watch` on the way;
+// the process is always continued.
+template <typename Watch>
+void stall(lcm::LCM& lcm, pid_t pid, double seconds, Watch watch) {
+  kill(pid, SIGSTOP);
+  spin(lcm, seconds, [&] {
+    watch();
+    return false;
+  });
+  kill(pid, SIGCONT);
+}
+
+int faults(const ikinqp::config::Scenario& sc, const std::string& url) {
+  const char* pids = std::getenv("NETNS_RUN_PIDS");
+  std::istringstream in(pids != nullptr ? pids : "");
+  pid_t sim = 0;
+  pid_t daemon = 0;
+  if (!(in >> sim >> daemon)) return fail("NETNS_RUN_PIDS does not name the sim and the daemon");
+  lcm::LCM lcm(url);
+  Watch w;
+  lcm.subscribe(sc.lcm.state_channel, &Watch::on_state, &w);
+  lcm.subscribe(sc.lcm.status_channel, &Watch::on_status, &w);
+  if (!spin(lcm, 20.0, [&] { return w.state && w.status && w.status->outcome == 0; })) {
+    return fail("no STATE and OK STATUS within 20 s (daemon or sim not running)");
+  }
+  spin(lcm, 0.5, [] { return false; });
+  constexpr double kStall = 0.3;  // [s], longer than both timeouts
+  if (!(sc.sim.command_timeout < kStall && sc.daemon.state_timeout < kStall)) {
+    return fail("the scenario's timeouts are not below the 0.3 s stall");
+  }
+
+  // The daemon stalls: its cycle overruns, and the sim holds position for want of COMMAND.
+  const std::int64_t misses_before = w.status->deadline_misses;
+  bool sim_held = false;
+  stall(lcm, daemon, kStall, [&] { sim_held = sim_held || w.state->holding; });
+  const std::int64_t resumed_at = w.status->cycle;
+  const bool daemon_back = spin(lcm, 10.0, [&] {
+    return w.status->cycle > resumed_at + 500 && !w.state->holding && w.status->outcome == 0;
+  });
+  const std::int64_t misses = w.status->deadline_misses - misses_before;
+
+  // The sim stalls: STATE goes stale, the daemon holds the reference and says so.
+  bool stale_seen = false;
+  stall(lcm, sim, kStall,
+        [&] { stale_seen = stale_seen || w.status->outcome == ikinqp::status_t::STALE_STATE; });
+  // STATUS published during the stall may still be queued.
+  spin(lcm, 0.2, [&] {
+    stale_seen = stale_seen || w.status->outcome == ikinqp::status_t::STALE_STATE;
+    return false;
+  });
+  const std::int64_t sim_back_at = w.status->cycle;
+  const bool sim_back = spin(lcm, 10.0, [&] {
+    return w.status->cycle > sim_back_at + 500 && w.status->outcome == 0 && !w.state->holding;
+  });
+  std::printf(
+      "daemon_driver: daemon stall: sim held %s, %lld deadline miss(es) counted, back to OK %s; "
+      "sim stall: STALE_STATE seen %s, back to OK %s; cycle %lld, contact steps %lld\n",
+      sim_held ? "yes" : "no", static_cast<long long>(misses), daemon_back ? "yes" : "no",
+      stale_seen ? "yes" : "no", sim_back ? "yes" : "no", static_cast<long long>(w.status->cycle),
+      static_cast<long long>(w.state->contact_steps));
+  if (!sim_held) return fail("the sim did not hold position while the daemon was stopped");
+  if (misses < 1) return fail("STATUS did not count the stopped cycle as a deadline miss");
+  if (!daemon_back) return fail("the daemon did not go back to OK cycles after the stop");
+  if (!stale_seen) return fail("STATUS never said STALE_STATE while the sim was stopped");
+  if (!sim_back) return fail("the loop did not go back to OK after the sim's stop");
+  if (w.state->contact_steps != 0) return fail("the sim saw contacts");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 4) {
     std::fprintf(stderr,
                  "usage: daemon_driver reach CONFIG URL WAYPOINTS_TOOL | reject CONFIG URL | "
-                 "obstacle CONFIG URL\n");
+                 "obstacle CONFIG URL | faults CONFIG URL\n");
     return 2;
   }
   try {
@@ -384,6 +462,7 @@ int main(int argc, char** argv) {
     if (mode == "reach" && argc == 5) return reach(sc, argv[3], argv[4]);
     if (mode == "reject") return reject(sc, argv[3]);
     if (mode == "obstacle") return obstacle(sc, argv[3]);
+    if (mode == "faults") return faults(sc, argv[3]);
     std::fprintf(stderr, "daemon_driver: bad arguments\n");
     return 2;
   } catch (const std::exception& e) {
