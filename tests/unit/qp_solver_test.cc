@@ -772,8 +772,11 @@ TEST(QpSolver, WarmStartOnPerturbedRandomProblemsMeetsKkt) {
       ASSERT_EQ(warm.solve(p), QpStatus::kOptimal) << "trial " << trial << " step " << step;
       ASSERT_TRUE(check_kkt(p, warm.result(), 1e-8))
           << "trial " << trial << " step " << step << " n " << n << " m " << m;
+      // The objective's own rounding scale: its terms can be 1e9 and cancel to O(1).
       const double f_cold = cold.result().objective;
-      ASSERT_NEAR(warm.result().objective, f_cold, 1e-8 * std::max(1.0, std::abs(f_cold)))
+      const Eigen::VectorXd xc = cold.result().x();
+      const double f_scale = std::max({1.0, std::abs(xc.dot(p.H() * xc)), std::abs(p.g().dot(xc))});
+      ASSERT_NEAR(warm.result().objective, f_cold, 1e-8 * f_scale)
           << "trial " << trial << " step " << step;
       if (step > 0 && warm.result().nac > 0) {
         (warm.result().nwsr == 0 ? unchanged : changed) += 1;
