@@ -16,6 +16,15 @@ double seconds_since(std::chrono::steady_clock::time_point start) noexcept {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// Largest speed [m/s or rad/s] that braking by a dt per cycle takes to rest within gap: the
+// discrete form of sqrt(2 a gap). With v = f(gap), v^2/(2a) + v dt/2 = gap, so from any speed on
+// the curve a cycle at -a lands on or inside it again; the continuous curve would ask for more
+// than a in the last cycles before the limit.
+double braking_speed(double a, double gap, double dt) noexcept {
+  if (!(gap > 0.0)) return 0.0;
+  return a * (std::sqrt(0.25 * dt * dt + 2.0 * gap / a) - 0.5 * dt);
+}
+
 }  // namespace
 
 const char* to_string(CycleOutcome outcome) noexcept {
@@ -237,14 +246,11 @@ void Controller::fill_cost() noexcept {
 }
 
 // lb = max(-qd_max, (q_min - q)/dt [, v_prev - a_max dt]), ub likewise. With an acceleration
-// limit the position terms also keep |v| <= sqrt(2 a_max gap), a speed the joint can brake from
-// before the limit (the paper's (q_max - q)/dt alone stops it within one cycle). Acceleration
-// terms go first when they conflict; a joint already outside its range moves back.
+// limit the position terms also keep |v| <= braking_speed(a_max, gap), a speed the joint can
+// brake from before the limit (the paper's (q_max - q)/dt alone stops it within one cycle).
+// Acceleration terms go first when they conflict; a joint already outside its range moves back.
 void Controller::fill_bounds() noexcept {
-  auto lb = qp_.lb();
-  auto ub = qp_.ub();
   const double a_max = settings_.acceleration_limit;
-  const double dv = a_max * dt_;
   for (const Arm& arm : arms_) {
     for (int j = 0; j < arm.dof; ++j) {
       const int i = arm.offset + j;
@@ -257,8 +263,11 @@ void Controller::fill_bounds() noexcept {
         lo = std::fmax(lo, -below / dt_);
         hi = std::fmin(hi, above / dt_);
         if (a_max > 0.0) {
-          lo = std::fmax(lo, -std::sqrt(2.0 * a_max * std::fmax(below, 0.0)));
-          hi = std::fmin(hi, std::sqrt(2.0 * a_max * std::fmax(above, 0.0)));
+          // On the curve a cycle brakes by a dt; the cycle that lands on the limit (gap / dt
+          // binds) can need up to a dt / 8 more, so the curve uses 8/9 of the limit.
+          const double a_curve = a_max * 8.0 / 9.0;
+          lo = std::fmax(lo, -braking_speed(a_curve, below, dt_));
+          hi = std::fmin(hi, braking_speed(a_curve, above, dt_));
         }
         if (lo > hi) {  // outside the range: the bound that points back wins
           if (below < 0.0) {
@@ -270,17 +279,30 @@ void Controller::fill_bounds() noexcept {
       }
       lb_free_[i] = lo;
       ub_free_[i] = hi;
-      if (dv > 0.0) {
-        const double alo = std::fmax(lo, v_prev_[i] - dv);
-        const double ahi = std::fmin(hi, v_prev_[i] + dv);
-        if (alo <= ahi) {
-          lo = alo;
-          hi = ahi;
-        }
-      }
-      lb[i] = lo;
-      ub[i] = hi;
     }
+  }
+  apply_acceleration_bounds(1.0);
+}
+
+// lb = max(lb_free, v_prev - scale a_max dt), ub likewise; a joint whose window cannot be reached
+// at that acceleration keeps its window (the position and velocity terms win).
+void Controller::apply_acceleration_bounds(double scale) noexcept {
+  auto lb = qp_.lb();
+  auto ub = qp_.ub();
+  const double dv = scale * settings_.acceleration_limit * dt_;
+  for (int i = 0; i < n_; ++i) {
+    double lo = lb_free_[i];
+    double hi = ub_free_[i];
+    if (dv > 0.0) {
+      const double alo = std::fmax(lo, v_prev_[i] - dv);
+      const double ahi = std::fmin(hi, v_prev_[i] + dv);
+      if (alo <= ahi) {
+        lo = alo;
+        hi = ahi;
+      }
+    }
+    lb[i] = lo;
+    ub[i] = hi;
   }
 }
 
@@ -313,7 +335,7 @@ void Controller::fill_collision_rows() noexcept {
     const double gap = p.distance - settings_.d_buff;
     double approach = settings_.xi * gap;  // allowed closing speed [m/s]; < 0 pushes apart
     if (settings_.collision_deceleration > 0.0 && gap > 0.0) {
-      approach = std::fmin(approach, std::sqrt(2.0 * settings_.collision_deceleration * gap));
+      approach = std::fmin(approach, braking_speed(settings_.collision_deceleration, gap, dt_));
     }
     lbA[k] = -approach - d_dot_obstacle;
     ubA[k] = kInf;
@@ -389,15 +411,22 @@ CycleOutcome Controller::update() noexcept {
   stats_.slack = 0.0;
   stats_.outcome = CycleOutcome::kOk;
   stats_.reason = "";
+  stats_.acceleration_scale = 1.0;
   if (status != QpStatus::kOptimal && settings_.acceleration_limit > 0.0) {
-    // Acceleration bounds go first: position and velocity limits and clearances never do.
-    qp_.lb() = lb_free_;
-    qp_.ub() = ub_free_;
-    status = solver_.solve(qp_);
+    // Acceleration bounds go first: position and velocity limits and clearances never do. They
+    // are widened step by step, so v jumps no more than the other constraints make it.
+    for (const double scale : kAccelerationScales) {
+      apply_acceleration_bounds(scale);
+      status = solver_.solve(qp_);
+      stats_.solve_time += solver_.result().solve_time;
+      stats_.acceleration_scale = scale;
+      if (status == QpStatus::kOptimal) break;
+    }
     stats_.fallback_status = status;
-    stats_.solve_time += solver_.result().solve_time;
     stats_.outcome = CycleOutcome::kAccelerationRelaxed;
-    stats_.reason = "QP infeasible with acceleration bounds: solved without them";
+    stats_.reason = std::isinf(stats_.acceleration_scale)
+                        ? "QP infeasible with acceleration bounds: solved without them"
+                        : "QP infeasible with acceleration bounds: solved with them widened";
   }
   if (status == QpStatus::kOptimal) {
     stats_.nwsr = solver_.result().nwsr;

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -45,7 +46,8 @@ struct WorldShape {
 // What a cycle did. Every outcome but kOk is a safe action, flagged with its reason.
 enum class CycleOutcome : std::uint8_t {
   kOk,                   // the QP was solved
-  kAccelerationRelaxed,  // infeasible with the acceleration bounds: solved without them
+  kAccelerationRelaxed,  // infeasible with the acceleration bounds: solved with them widened
+                         // (acceleration_scale times) or, last, without them
   kSoftened,  // infeasible: solved with slack on the collision rows (pairs below d_buff held)
   kHeld,      // the softened QP failed too: v = 0
 };
@@ -67,7 +69,9 @@ struct CycleStats {
   double min_distance = 0.0;  // over checked pairs [m]; +inf when none
   int min_pair = -1;          // its candidate-pair index, -1 when none
   double slack = 0.0;         // collision-row slack of a softened cycle [m/s]
-  std::int64_t cycle = 0;     // cycles since reset()
+  // Acceleration bounds of the final solve, in units of acceleration_limit (+inf: dropped).
+  double acceleration_scale = 1.0;
+  std::int64_t cycle = 0;  // cycles since reset()
 };
 
 class Controller {
@@ -136,6 +140,10 @@ class Controller {
   void fill_qp() noexcept;
   void fill_cost() noexcept;
   void fill_bounds() noexcept;
+  void apply_acceleration_bounds(double scale) noexcept;  // qp_ bounds from lb_free_, ub_free_
+  // Widths tried, in units of acceleration_limit, when the bounds make the QP infeasible.
+  static constexpr double kAccelerationScales[] = {2.0, 4.0, 8.0, 16.0,
+                                                   std::numeric_limits<double>::infinity()};
   void fill_collision_rows() noexcept;
   bool solve_softened() noexcept;
   void integrate(const Eigen::Ref<const Eigen::VectorXd>& v) noexcept;

@@ -132,10 +132,16 @@ TEST(Controller, FarPairsHaveInfiniteBoundsNearPairsTheDamperRow) {
       continue;
     }
     ++finite;
+    // The approach speed allowed is the damper's, or less: the speed v from which braking at
+    // a per cycle stops within the gap, v^2 / (2a) + v dt / 2 = gap (discrete sqrt(2 a gap)).
     const double gap = p.distance - c->settings().d_buff;
     const double damper = c->settings().xi * gap;
-    const double braking = std::sqrt(2.0 * c->settings().collision_deceleration * gap);
-    EXPECT_NEAR(qp.lbA()[k], -std::min(damper, braking), 1e-12);
+    const double a = c->settings().collision_deceleration;
+    const double v = -qp.lbA()[k];
+    if (std::abs(v - damper) > 1e-12) {
+      EXPECT_LT(v, damper);
+      EXPECT_NEAR(v * v / (2.0 * a) + v * c->dt() / 2.0, gap, 1e-12);
+    }
     EXPECT_EQ(qp.ubA()[k], kInf);
   }
   EXPECT_EQ(finite, c->stats().collision_rows);
@@ -197,7 +203,11 @@ struct LoopReport {
   int constrained = 0;       // not reached
   int missed_reachable = 0;  // not reached though the kinematic oracle reaches it
   int softened_or_held = 0;
-  int relaxed = 0;  // cycles solved without the acceleration bounds
+  int relaxed = 0;               // cycles solved with the acceleration bounds widened or dropped
+  int dropped = 0;               // of those, cycles solved without them
+  double max_relaxed_scale = 0;  // largest finite widening used
+  // Largest |dv/dt| beyond the acceleration bound of its cycle [rad/s^2].
+  double worst_acceleration_excess = 0;
   double min_distance = kInf;
   double worst_limit_violation = 0;     // [rad]
   double worst_velocity_violation = 0;  // [rad/s]
@@ -213,11 +223,26 @@ LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
   const int per_segment = static_cast<int>(std::lround(duration / c->dt()));
   long cycles = 0;
   std::mt19937 rng(seed);
+  Eigen::VectorXd v_before;
   auto step = [&] {
+    v_before = c->v();
     c->update();
     ++cycles;
     const CycleStats& s = c->stats();
-    if (s.outcome == CycleOutcome::kAccelerationRelaxed) ++r.relaxed;
+    if (s.outcome == CycleOutcome::kAccelerationRelaxed) {
+      ++r.relaxed;
+      if (std::isinf(s.acceleration_scale)) {
+        ++r.dropped;
+      } else {
+        r.max_relaxed_scale = std::max(r.max_relaxed_scale, s.acceleration_scale);
+      }
+    }
+    if (!std::isinf(s.acceleration_scale) &&
+        (s.outcome == CycleOutcome::kOk || s.outcome == CycleOutcome::kAccelerationRelaxed)) {
+      const double bound = s.acceleration_scale * sc.controller.acceleration_limit;
+      const double a = ((c->v() - v_before) / c->dt()).lpNorm<Eigen::Infinity>();
+      r.worst_acceleration_excess = std::max(r.worst_acceleration_excess, a - bound);
+    }
     if (s.outcome == CycleOutcome::kSoftened || s.outcome == CycleOutcome::kHeld)
       ++r.softened_or_held;
     r.min_distance = std::min(r.min_distance, s.min_distance);
@@ -284,12 +309,17 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
   const LoopReport r = run_waypoints(sc, GetParam().duration, 100, 11);
   std::printf(
       "%s T=%.0f s: %d waypoints, %d reached (1 mm, 0.01 rad), %d not (%d of them reachable "
-      "by a static collision-free IK); min distance %.4f m; acceleration-relaxed cycles %d, "
-      "softened/held %d; mean nWSR %.2f, NAC %.2f\n",
+      "by a static collision-free IK); min distance %.4f m; acceleration-relaxed cycles %d "
+      "(%d without the bounds, widest %.0fx), worst excess over the cycle's acceleration bound "
+      "%.3g rad/s^2; softened/held %d; mean nWSR %.2f, NAC %.2f\n",
       GetParam().scenario, GetParam().duration, r.waypoints, r.reached, r.constrained,
-      r.missed_reachable, r.min_distance, r.relaxed, r.softened_or_held, r.mean_nwsr, r.mean_nac);
+      r.missed_reachable, r.min_distance, r.relaxed, r.dropped, r.max_relaxed_scale,
+      r.worst_acceleration_excess, r.softened_or_held, r.mean_nwsr, r.mean_nac);
   EXPECT_LE(r.worst_limit_violation, 1e-9);
   EXPECT_LE(r.worst_velocity_violation, 1e-9);
+  // Every cycle keeps its acceleration bound (widened in relaxed cycles), braking before joint
+  // limits included.
+  EXPECT_LE(r.worst_acceleration_excess, 1e-9);
   EXPECT_GE(r.min_distance, sc.controller.d_buff - 1e-3);
   EXPECT_EQ(r.softened_or_held, 0);
   const double fraction = r.reached / static_cast<double>(r.reached + r.missed_reachable);
