@@ -273,6 +273,7 @@ void Daemon::apply_obstacle(const ObstacleInput& o) noexcept {
 void Daemon::update() noexcept {
   ++updates_;
   reason_ = "";
+  controller_ran_ = false;
   if (!started_) {
     status_outcome_ = ikinqp::status_t::NO_STATE;
     reason_ = "no STATE received yet";
@@ -295,6 +296,7 @@ void Daemon::update() noexcept {
     stale_ = false;
   }
   outcome_ = controller_->update();
+  controller_ran_ = true;
   ++cycle_;
   cycled_step_ = state_.step;
   new_state_ = false;
@@ -334,7 +336,7 @@ void Daemon::fill_command() noexcept {
 
 void Daemon::fill_status() noexcept {
   const CycleStats& st = controller_->stats();
-  const bool ran = status_outcome_ <= ikinqp::status_t::HELD;  // the controller ran this cycle
+  const bool ran = controller_ran_;
   status_.utime = lockstep_ && started_ ? state_.utime : realtime_us();
   status_.cycle = cycle_;
   status_.outcome = status_outcome_;

@@ -85,6 +85,7 @@ class Daemon {
   std::array<char, kReasonSize> last_rejection_{};
   CycleOutcome outcome_ = CycleOutcome::kOk;
   std::int8_t status_outcome_ = ikinqp::status_t::NO_STATE;
+  bool controller_ran_ = false;  // this cycle's update() ran the controller (its stats are new)
   const char* reason_ = "";
   double state_age_ = -1.0;  // [s]; -1 before the first STATE
   Eigen::VectorXd q_measured_;

@@ -21,6 +21,10 @@ if(TARGET ikinqp_daemon)
   # GLib's slice allocator hands out memory in batches; plain malloc makes LCM's cost countable.
   gtest_discover_tests(daemon_alloc_test DISCOVERY_MODE PRE_TEST TEST_PREFIX daemon.
     PROPERTIES ENVIRONMENT "G_SLICE=always-malloc")
+  add_executable(daemon_status_test status_test.cc)
+  target_link_libraries(daemon_status_test PRIVATE ikinqp_daemon GTest::gtest_main ikinqp_warnings)
+  target_compile_definitions(daemon_status_test PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(daemon_status_test DISCOVERY_MODE PRE_TEST TEST_PREFIX daemon.)
 endif()
 
 # Process tests: the daemon and the sim in lockstep as services, the driver checking STATUS and

@@ -1,0 +1,103 @@
+// STATUS carries the stats of every cycle in which the controller ran, whatever its outcome, and
+// none in a cycle it did not run. A sphere flying at the tip faster than the arm may accelerate
+// away (acceleration limit 1 rad/s^2) makes cycles ACCELERATION_RELAXED, so that outcome is
+// covered, not only OK.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <ikinqp/obstacle_t.hpp>
+#include <ikinqp/state_t.hpp>
+#include <vector>
+
+#include "daemon.h"
+#include "ikinqp/kinematics.h"
+#include "ikinqp_common/scenario.h"
+
+namespace ikinqp::daemon {
+namespace {
+
+template <typename Message>
+std::vector<std::uint8_t> encode(const Message& m) {
+  std::vector<std::uint8_t> b(static_cast<std::size_t>(m.getEncodedSize()));
+  m.encode(b.data(), 0, static_cast<int>(b.size()));
+  return b;
+}
+
+TEST(DaemonStatus, CarriesTheStatsOfEveryCycleTheControllerRan) {
+  config::Scenario sc =
+      config::load_scenario(std::string(IKINQP_SOURCE_DIR) + "/config/scenario1_floor.yaml");
+  sc.controller.acceleration_limit = 1.0;  // [rad/s^2]
+  Options o;
+  o.config = sc.path;
+  o.lockstep = true;
+  o.lcm_url = "memq://";
+  Daemon d(sc, o);
+  const config::ArmConfig& arm = sc.arms.front();
+
+  // Before any STATE the controller does not run: no stats.
+  d.read();
+  d.update();
+  d.write();
+  EXPECT_EQ(d.status().outcome, +ikinqp::status_t::NO_STATE);
+  EXPECT_EQ(d.status().cycle_time, 0.0);
+  EXPECT_EQ(d.status().pairs_checked, 0);
+
+  ikinqp::state_t state;
+  state.command_cycle = -1;
+  state.num_arms = 1;
+  state.arms.resize(1);
+  state.arms[0].name = arm.name;
+  state.arms[0].dof = static_cast<int>(arm.q_init.size());
+  state.arms[0].q = arm.q_init;
+  state.arms[0].qd.assign(arm.q_init.size(), 0.0);
+  state.arms[0].tau.assign(arm.q_init.size(), 0.0);
+  state.num_contacts = 0;
+  state.contact_steps = 0;
+  state.holding = false;
+
+  const ArmModel model = ArmModel::from_urdf(arm.urdf_xml, arm.root_link, arm.tip_link, arm.base);
+  ArmData data(model);
+  forward_kinematics(model, Eigen::Map<const Eigen::VectorXd>(arm.q_init.data(), model.dof()),
+                     data);
+  const Eigen::Vector3d tip = tip_pose(model, data).translation();
+  ikinqp::obstacle_t ob{};
+  ob.id = 3;
+  ob.action = ikinqp::obstacle_t::ADD;
+  ob.shape = ikinqp::obstacle_t::SPHERE;
+  ob.orientation[0] = 1.0;
+  ob.size[0] = 0.05;
+  ob.position[0] = tip.x() + 0.4, ob.position[1] = tip.y(), ob.position[2] = tip.z();
+  ob.velocity[0] = -0.6;  // [m/s], at the tip: the arm can get away, not at 1 rad/s^2
+
+  int ran = 0;
+  int relaxed = 0;
+  for (int c = 0; c < 400; ++c) {
+    state.step = c;
+    state.utime = 1000 * c;
+    const auto sb = encode(state);
+    d.io().on_packet(LcmIo::Channel::kState, sb.data(), static_cast<int>(sb.size()));
+    if (c == 10) {
+      ob.utime = state.utime;
+      const auto obb = encode(ob);
+      d.io().on_packet(LcmIo::Channel::kObstacle, obb.data(), static_cast<int>(obb.size()));
+    }
+    d.read();
+    d.update();
+    d.write();
+    const ikinqp::status_t& s = d.status();
+    ASSERT_NE(s.outcome, +ikinqp::status_t::NO_STATE) << "cycle " << c;
+    ++ran;
+    if (s.outcome == ikinqp::status_t::ACCELERATION_RELAXED) ++relaxed;
+    EXPECT_GT(s.cycle_time, 0.0) << "cycle " << c << " outcome " << int{s.outcome};
+    EXPECT_GT(s.solve_time, 0.0) << "cycle " << c << " outcome " << int{s.outcome};
+    EXPECT_GT(s.pairs_checked, 0) << "cycle " << c << " outcome " << int{s.outcome};
+    EXPECT_LT(s.min_distance, 1.0) << "cycle " << c << " outcome " << int{s.outcome};
+    EXPECT_FALSE(s.min_pair.empty()) << "cycle " << c << " outcome " << int{s.outcome};
+  }
+  EXPECT_EQ(ran, 400);
+  EXPECT_GT(relaxed, 0) << "no ACCELERATION_RELAXED cycle: the test covers OK only";
+  std::printf("%d cycles, %d of them ACCELERATION_RELAXED\n", ran, relaxed);
+}
+
+}  // namespace
+}  // namespace ikinqp::daemon
