@@ -58,13 +58,14 @@ class LcmIo {
   void reject(const Rejection& why) noexcept;
   void receive_loop() noexcept;
 
-  config::LcmConfig channels_;
-  lcm::LCM lcm_;
-  Decoder decoder_;  // receive thread only
+  // The rings first: their indices are cache-line aligned, so members between them would pad.
   SpscRing<StateInput, 64> states_;
   SpscRing<WaypointInput, 256> waypoints_;
   SpscRing<ObstacleInput, 256> obstacles_;
   SpscRing<Rejection, 64> rejections_;
+  config::LcmConfig channels_;
+  lcm::LCM lcm_;
+  Decoder decoder_;  // receive thread only
   std::atomic<std::int64_t> lost_{0};
   std::counting_semaphore<1 << 20> state_arrived_{0};
   std::atomic<bool> running_{false};
