@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "daemon.h"
+#include "daemon_test_util.h"
 #include "ikinqp_common/scenario.h"
 
 extern "C" {
@@ -70,12 +71,7 @@ struct Counter {
   long& out_;
 };
 
-template <typename Message>
-std::vector<std::uint8_t> encode(const Message& m) {
-  std::vector<std::uint8_t> b(static_cast<std::size_t>(m.getEncodedSize()));
-  m.encode(b.data(), 0, static_cast<int>(b.size()));
-  return b;
-}
+using testing::encode;
 
 TEST(DaemonCycle, DoesNotAllocate) {
   const config::Scenario sc =
@@ -87,19 +83,7 @@ TEST(DaemonCycle, DoesNotAllocate) {
   Daemon d(sc, o);
   const config::ArmConfig& arm = sc.arms.front();
 
-  ikinqp::state_t state;
-  state.utime = 0;
-  state.command_cycle = -1;
-  state.num_arms = 1;
-  state.arms.resize(1);
-  state.arms[0].name = arm.name;
-  state.arms[0].dof = static_cast<int>(arm.q_init.size());
-  state.arms[0].q = arm.q_init;
-  state.arms[0].qd.assign(arm.q_init.size(), 0.0);
-  state.arms[0].tau.assign(arm.q_init.size(), 0.0);
-  state.num_contacts = 0;
-  state.contact_steps = 0;
-  state.holding = false;
+  ikinqp::state_t state = testing::resting_state(arm);
 
   ikinqp::waypoint_t wp;
   wp.utime = 0;

@@ -10,18 +10,14 @@
 #include <vector>
 
 #include "daemon.h"
+#include "daemon_test_util.h"
 #include "ikinqp/kinematics.h"
 #include "ikinqp_common/scenario.h"
 
 namespace ikinqp::daemon {
 namespace {
 
-template <typename Message>
-std::vector<std::uint8_t> encode(const Message& m) {
-  std::vector<std::uint8_t> b(static_cast<std::size_t>(m.getEncodedSize()));
-  m.encode(b.data(), 0, static_cast<int>(b.size()));
-  return b;
-}
+using testing::encode;
 
 TEST(DaemonStatus, CarriesTheStatsOfEveryCycleTheControllerRan) {
   config::Scenario sc =
@@ -42,18 +38,7 @@ TEST(DaemonStatus, CarriesTheStatsOfEveryCycleTheControllerRan) {
   EXPECT_EQ(d.status().cycle_time, 0.0);
   EXPECT_EQ(d.status().pairs_checked, 0);
 
-  ikinqp::state_t state;
-  state.command_cycle = -1;
-  state.num_arms = 1;
-  state.arms.resize(1);
-  state.arms[0].name = arm.name;
-  state.arms[0].dof = static_cast<int>(arm.q_init.size());
-  state.arms[0].q = arm.q_init;
-  state.arms[0].qd.assign(arm.q_init.size(), 0.0);
-  state.arms[0].tau.assign(arm.q_init.size(), 0.0);
-  state.num_contacts = 0;
-  state.contact_steps = 0;
-  state.holding = false;
+  ikinqp::state_t state = testing::resting_state(arm);
 
   const ArmModel model = ArmModel::from_urdf(arm.urdf_xml, arm.root_link, arm.tip_link, arm.base);
   ArmData data(model);
