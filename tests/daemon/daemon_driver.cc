@@ -87,12 +87,17 @@ bool spin(lcm::LCM& lcm, double seconds, Done done) {
   return false;
 }
 
+// Subscribes `w` to STATE and STATUS; true once both arrived and STATUS says OK (20 s at most).
+bool watch_until_running(lcm::LCM& lcm, const ikinqp::config::Scenario& sc, Watch& w) {
+  lcm.subscribe(sc.lcm.state_channel, &Watch::on_state, &w);
+  lcm.subscribe(sc.lcm.status_channel, &Watch::on_status, &w);
+  return spin(lcm, 20.0, [&] { return w.state && w.status && w.status->outcome == 0; });
+}
+
 int reach(const ikinqp::config::Scenario& sc, const std::string& url, const std::string& tool) {
   lcm::LCM lcm(url);
   Watch w;
-  lcm.subscribe(sc.lcm.state_channel, &Watch::on_state, &w);
-  lcm.subscribe(sc.lcm.status_channel, &Watch::on_status, &w);
-  if (!spin(lcm, 20.0, [&] { return w.state && w.status && w.status->outcome == 0; })) {
+  if (!watch_until_running(lcm, sc, w)) {
     return fail("no STATE and OK STATUS within 20 s (daemon or sim not running)");
   }
   const ikinqp::config::ArmConfig& arm = sc.arms.front();
@@ -223,9 +228,7 @@ int obstacle(const ikinqp::config::Scenario& sc, const std::string& url) {
   constexpr std::int64_t kMoveEvery = 20;
   lcm::LCM lcm(url);
   Watch w;
-  lcm.subscribe(sc.lcm.state_channel, &Watch::on_state, &w);
-  lcm.subscribe(sc.lcm.status_channel, &Watch::on_status, &w);
-  if (!spin(lcm, 20.0, [&] { return w.state && w.status && w.status->outcome == 0; })) {
+  if (!watch_until_running(lcm, sc, w)) {
     return fail("no STATE and OK STATUS within 20 s (daemon or sim not running)");
   }
   const ikinqp::config::ArmConfig& arm = sc.arms.front();
@@ -398,9 +401,7 @@ int faults(const ikinqp::config::Scenario& sc, const std::string& url) {
   if (!(in >> sim >> daemon)) return fail("NETNS_RUN_PIDS does not name the sim and the daemon");
   lcm::LCM lcm(url);
   Watch w;
-  lcm.subscribe(sc.lcm.state_channel, &Watch::on_state, &w);
-  lcm.subscribe(sc.lcm.status_channel, &Watch::on_status, &w);
-  if (!spin(lcm, 20.0, [&] { return w.state && w.status && w.status->outcome == 0; })) {
+  if (!watch_until_running(lcm, sc, w)) {
     return fail("no STATE and OK STATUS within 20 s (daemon or sim not running)");
   }
   spin(lcm, 0.5, [] { return false; });
