@@ -246,7 +246,7 @@ void Controller::fill_cost() noexcept {
 }
 
 // lb = max(-qd_max, (q_min - q)/dt [, v_prev - a_max dt]), ub likewise. With an acceleration
-// limit the position terms also keep |v| <= braking_speed(a_max, gap), a speed the joint can
+// limit the position terms also keep |v| <= braking_speed(8/9 a_max, gap), a speed the joint can
 // brake from before the limit (the paper's (q_max - q)/dt alone stops it within one cycle).
 // Acceleration terms go first when they conflict; a joint already outside its range moves back.
 void Controller::fill_bounds() noexcept {

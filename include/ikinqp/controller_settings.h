@@ -24,9 +24,11 @@ struct ControllerSettings {
   double posture_gain = 1.0;              // k_post [1/s]
   double acceleration_limit = 0.0;        // [rad/s^2]; 0 = no acceleration bounds. When set,
                                           // joints also approach position limits at a speed
-                                          // they can brake from: |v| <= sqrt(2 a_max gap)
+                                          // they can brake from: |v| <= about sqrt(2 a_max gap)
+                                          // (the discrete form, at 8/9 of a_max)
   double collision_deceleration = 0.0;    // [m/s^2]; 0 = off. When set, pairs approach d_buff at
-                                          // most at sqrt(2 a (d - d_buff)) as well as the damper
+                                          // most at about sqrt(2 a (d - d_buff)) (the discrete
+                                          // form) as well as the damper
   double slack_weight = 1e6;              // penalty on collision-row slack in the fallback
   double finite_difference_step = 1e-6;   // delta_q of the paper's gradient [rad]
   GradientMode gradient = GradientMode::kAnalytic;
