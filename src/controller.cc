@@ -416,6 +416,8 @@ CycleOutcome Controller::update() noexcept {
     // Acceleration bounds go first: position and velocity limits and clearances never do. They
     // are widened step by step, so v jumps no more than the other constraints make it.
     for (const double scale : kAccelerationScales) {
+      // Each step is a solve: once the cycle has spent one solve's time cap, skip to the last.
+      if (!std::isinf(scale) && seconds_since(start) > settings_.qp_max_time) continue;
       apply_acceleration_bounds(scale);
       status = solver_.solve(qp_);
       stats_.solve_time += solver_.result().solve_time;
