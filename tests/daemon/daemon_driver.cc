@@ -87,6 +87,25 @@ bool spin(lcm::LCM& lcm, double seconds, Done done) {
   return false;
 }
 
+// One arm's kinematics at the joint positions a STATE measured.
+struct MeasuredArm {
+  explicit MeasuredArm(const ikinqp::config::ArmConfig& arm)
+      : name(arm.name),
+        model(ikinqp::ArmModel::from_urdf(arm.urdf_xml, arm.root_link, arm.tip_link, arm.base)),
+        data(model) {}
+  void update(const ikinqp::state_t& state) {
+    for (const auto& a : state.arms) {
+      if (a.name == name) {
+        ikinqp::forward_kinematics(model, Eigen::Map<const Eigen::VectorXd>(a.q.data(), a.dof),
+                                   data);
+      }
+    }
+  }
+  std::string name;
+  ikinqp::ArmModel model;
+  ikinqp::ArmData data;
+};
+
 // Subscribes `w` to STATE and STATUS; true once both arrived and STATUS says OK (20 s at most).
 bool watch_until_running(lcm::LCM& lcm, const ikinqp::config::Scenario& sc, Watch& w) {
   lcm.subscribe(sc.lcm.state_channel, &Watch::on_state, &w);
@@ -101,17 +120,10 @@ int reach(const ikinqp::config::Scenario& sc, const std::string& url, const std:
     return fail("no STATE and OK STATUS within 20 s (daemon or sim not running)");
   }
   const ikinqp::config::ArmConfig& arm = sc.arms.front();
-  const ikinqp::ArmModel model =
-      ikinqp::ArmModel::from_urdf(arm.urdf_xml, arm.root_link, arm.tip_link, arm.base);
-  ikinqp::ArmData data(model);
+  MeasuredArm measured_arm(arm);
   const auto measured = [&] {
-    for (const auto& a : w.state->arms) {
-      if (a.name == arm.name) {
-        ikinqp::forward_kinematics(model, Eigen::Map<const Eigen::VectorXd>(a.q.data(), a.dof),
-                                   data);
-      }
-    }
-    return ikinqp::tip_pose(model, data);
+    measured_arm.update(*w.state);
+    return ikinqp::tip_pose(measured_arm.model, measured_arm.data);
   };
   const Eigen::Isometry3d start = measured();
   const Eigen::Vector3d goal = start.translation() + Eigen::Vector3d(0.05, -0.03, 0.04);
@@ -232,9 +244,9 @@ int obstacle(const ikinqp::config::Scenario& sc, const std::string& url) {
     return fail("no STATE and OK STATUS within 20 s (daemon or sim not running)");
   }
   const ikinqp::config::ArmConfig& arm = sc.arms.front();
-  const ikinqp::ArmModel model =
-      ikinqp::ArmModel::from_urdf(arm.urdf_xml, arm.root_link, arm.tip_link, arm.base);
-  ikinqp::ArmData data(model);
+  MeasuredArm measured_arm(arm);
+  const ikinqp::ArmModel& model = measured_arm.model;
+  const ikinqp::ArmData& data = measured_arm.data;
   // The capsules of the arm as the sim's STATE places them, for an independent clearance.
   struct Capsule {
     int link;
@@ -249,12 +261,7 @@ int obstacle(const ikinqp::config::Scenario& sc, const std::string& url) {
         {model.link_index(s.link), s.shape.pose * (-h), s.shape.pose * h, s.shape.radius});
   }
   const auto measured_gap = [&](const Eigen::Vector3d& centre) {
-    for (const auto& a : w.state->arms) {
-      if (a.name == arm.name) {
-        ikinqp::forward_kinematics(model, Eigen::Map<const Eigen::VectorXd>(a.q.data(), a.dof),
-                                   data);
-      }
-    }
+    measured_arm.update(*w.state);
     double gap = std::numeric_limits<double>::infinity();
     for (const Capsule& c : capsules) {
       const Eigen::Isometry3d& t = data.link_pose[static_cast<std::size_t>(c.link)];
