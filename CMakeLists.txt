@@ -19,6 +19,7 @@ target_compile_options(ikinqp_warnings INTERFACE
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(Dependencies)
+include(Sanitizers)
 
 enable_testing()
 include(GoogleTest)
@@ -26,6 +27,7 @@ include(GoogleTest)
 add_subdirectory(lcmtypes)
 add_subdirectory(src)
 add_subdirectory(common)
+add_subdirectory(protocol)
 add_subdirectory(daemon)
 add_subdirectory(sim)
 add_subdirectory(tools)

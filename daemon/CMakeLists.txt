@@ -1,10 +1,10 @@
 # ikinqp-daemon: the fixed-rate LCM adapter around ikinqp::Controller (DESIGN.md section 5).
-# ikinqp_daemon_io holds what does not need the controller (messages, rings, LCM, options,
+# ikinqp_daemon_io holds what does not need the controller (rings, LCM, options,
 # pacing), so its tests build on their own; ikinqp_daemon adds the cycle.
-add_library(ikinqp_daemon_io STATIC messages.cc lcm_io.cc options.cc realtime.cc)
+add_library(ikinqp_daemon_io STATIC lcm_io.cc options.cc realtime.cc state_stream.cc)
 target_include_directories(ikinqp_daemon_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ikinqp_daemon_io
-  PUBLIC ikinqp_lcmtypes ikinqp_common Threads::Threads PRIVATE ikinqp_warnings)
+  PUBLIC ikinqp_lcmtypes ikinqp_common ikinqp_protocol Threads::Threads PRIVATE ikinqp_warnings)
 
 # The cycle needs the controller and its collision world.
 if(TARGET ikinqp_setup AND EXISTS ${PROJECT_SOURCE_DIR}/include/ikinqp/collision.h)

@@ -13,6 +13,8 @@
 #include "ikinqp/so3.h"
 #include "ikinqp_common/controller_setup.h"
 #include "ikinqp_common/obstacle_time.h"
+#include "ikinqp_protocol/names.h"
+#include "ikinqp_protocol/wire_values.h"
 
 namespace ikinqp::daemon {
 
@@ -33,33 +35,6 @@ void assign_bounded(std::string& out, const char* text) noexcept {
   out.assign(text, std::min(std::strlen(text), kStringCapacity));
 }
 
-std::int8_t to_status(CycleOutcome outcome) noexcept {
-  switch (outcome) {
-    case CycleOutcome::kOk:
-      return ikinqp::status_t::OK;
-    case CycleOutcome::kAccelerationRelaxed:
-      return ikinqp::status_t::ACCELERATION_RELAXED;
-    case CycleOutcome::kSoftened:
-      return ikinqp::status_t::SOFTENED;
-    case CycleOutcome::kHeld:
-      return ikinqp::status_t::HELD;
-  }
-  return ikinqp::status_t::HELD;
-}
-
-std::vector<ArmInfo> arm_infos(const Controller& c) {
-  std::vector<ArmInfo> arms;
-  for (int k = 0; k < c.num_arms(); ++k) {
-    ArmInfo a;
-    a.name = c.arm_name(k);
-    a.dof = c.arm_dof(k);
-    const ArmModel& model = c.arm_model(k);
-    for (int l = 0; l < model.num_links(); ++l) a.links.push_back(model.link_name(l));
-    arms.push_back(std::move(a));
-  }
-  return arms;
-}
-
 }  // namespace
 
 void Daemon::request_stop() noexcept {
@@ -70,7 +45,8 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
     : scenario_(scenario),
       options_(options),
       lockstep_(options.lockstep || scenario.daemon.lockstep),
-      pacer_(1.0 / scenario.rate) {
+      pacer_(1.0 / scenario.rate),
+      stream_(scenario.daemon.state_timeout, scenario.daemon.sender_handover) {
   const std::string& where = scenario_.path;
   if (options_.paper_mode)
     scenario_.controller = ControllerSettings::paper_mode(scenario_.controller);
@@ -80,13 +56,9 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
   } catch (const std::exception& e) {
     throw SetupError(where + ": controller: " + e.what());
   }
-  const std::string url = options_.lcm_url.empty() ? scenario_.lcm.url : options_.lcm_url;
-  // The same rule as the scenario loader: multicast never leaves the host.
-  if (url.rfind("udpm://", 0) == 0 && url.find("ttl=0") == std::string::npos) {
-    throw SetupError("--lcm-url '" + url + "': a udpm URL needs ttl=0");
-  }
+  const std::string url = config::lcm_url(scenario_, options_.lcm_url);
   try {
-    io_ = std::make_unique<LcmIo>(url, scenario_.lcm, arm_infos(*controller_));
+    io_ = std::make_unique<LcmIo>(url, scenario_.lcm, protocol::arm_infos(scenario_));
   } catch (const std::exception& e) {
     throw SetupError(where + ": " + e.what());
   }
@@ -97,8 +69,12 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
 
   const int arms = controller_->num_arms();
   q_measured_ = Eigen::VectorXd::Zero(controller_->dof());
-  obstacle_ids_.assign(
-      static_cast<std::size_t>(std::max(0, scenario_.controller.obstacle_capacity)), ObstacleId{});
+  const auto slots = static_cast<std::size_t>(std::max(0, scenario_.controller.obstacle_capacity));
+  obstacle_ids_.assign(slots, ObstacleId{});
+  slot_moved_.assign(slots, false);
+  last_distance_.assign(static_cast<std::size_t>(controller_->collision_world().num_pairs()),
+                        std::numeric_limits<double>::infinity());
+  last_obstacle_jump_.reserve(kStringCapacity);
 
   command_.utime = 0;
   command_.cycle = 0;
@@ -119,13 +95,15 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
   status_.tracking_position_error.assign(static_cast<std::size_t>(arms), 0.0);
   status_.tracking_orientation_error.assign(static_cast<std::size_t>(arms), 0.0);
   status_.waypoints_queued.assign(static_cast<std::size_t>(arms), 0);
+  status_.num_refusal_codes = protocol::kNumRefusals;
+  status_.refusals.assign(static_cast<std::size_t>(protocol::kNumRefusals), 0);
   // Encoding buffer: the larger message with every string at its full capacity.
-  for (std::string* s : {&status_.reason, &status_.min_pair, &status_.last_rejection}) {
-    s->assign(kStringCapacity, 'x');
-  }
+  const auto strings = {&status_.reason, &status_.min_pair, &status_.last_rejection,
+                        &status_.last_obstacle_jump};
+  for (std::string* s : strings) s->assign(kStringCapacity, 'x');
   buffer_.resize(
       static_cast<std::size_t>(std::max(status_.getEncodedSize(), command_.getEncodedSize())));
-  for (std::string* s : {&status_.reason, &status_.min_pair, &status_.last_rejection}) s->clear();
+  for (std::string* s : strings) s->clear();
 
   std::uint64_t usec = 0;
   if (sd_watchdog_enabled(0, &usec) > 0) {
@@ -137,62 +115,91 @@ Daemon::~Daemon() {
   if (io_) io_->stop();
 }
 
-void Daemon::reject(std::string_view reason) noexcept {
+void Daemon::reject(const Rejection& why) noexcept {
   ++rejected_;
-  const std::size_t n = std::min(reason.size(), last_rejection_.size() - 1);
-  std::memcpy(last_rejection_.data(), reason.data(), n);
+  ++refusals_[static_cast<std::size_t>(protocol::wire(why.code))];
+  const std::string_view text = why.view();
+  const std::size_t n = std::min(text.size(), last_rejection_.size() - 1);
+  std::memcpy(last_rejection_.data(), text.data(), n);
   last_rejection_[n] = '\0';
 }
 
-void Daemon::read() noexcept {
+void Daemon::measure() noexcept {
+  Eigen::Index k = 0;
+  for (int a = 0; a < controller_->num_arms(); ++a) {
+    for (int j = 0; j < controller_->arm_dof(a); ++j) {
+      q_measured_[k++] = state_.q[static_cast<std::size_t>(a)][static_cast<std::size_t>(j)];
+    }
+  }
+}
+
+void Daemon::read_states() noexcept {
   StateInput s;
   bool got_state = false;
   while (io_->pop_state(s)) {
+    switch (stream_.accept(s.sender, s.step, s.received_ns)) {
+      case StateStream::Verdict::kRefuse: {
+        Rejection why;
+        protocol::refuse(
+            why, protocol::Refusal::kOtherSender, "STATE: sender %lld while following %lld",
+            static_cast<long long>(s.sender), static_cast<long long>(stream_.sender()));
+        reject(why);
+        continue;
+      }
+      case StateStream::Verdict::kRestart:
+        resync_ = started_;  // the first STATE resets instead (below)
+        break;
+      case StateStream::Verdict::kFollow:
+        break;
+    }
     state_ = s;  // the newest wins; older ones are superseded
     got_state = true;
   }
   if (got_state) {
-    new_state_ = state_.step != cycled_step_;
+    new_state_ = state_.step != cycled_step_ || resync_;
     if (!started_) {
-      Eigen::Index k = 0;
-      for (int a = 0; a < controller_->num_arms(); ++a) {
-        for (int j = 0; j < controller_->arm_dof(a); ++j) {
-          q_measured_[k++] = state_.q[static_cast<std::size_t>(a)][static_cast<std::size_t>(j)];
-        }
-      }
+      measure();
       controller_->reset(q_measured_);
       started_ = true;
     }
   }
   state_age_ = started_ ? 1e-9 * static_cast<double>(monotonic_ns() - state_.received_ns) : -1.0;
+}
 
+void Daemon::read_rejections() noexcept {
   Rejection r;
-  while (io_->pop_rejection(r)) reject(r.view());
+  while (io_->pop_rejection(r)) reject(r);
   // Count the rejections whose reasons did not fit the ring (they are not lost from the count).
-  const std::int64_t lost = io_->rejections_lost();
-  rejected_ += lost - lost_seen_;
-  lost_seen_ = lost;
+  for (int c = 0; c < protocol::kNumRefusals; ++c) {
+    const auto i = static_cast<std::size_t>(c);
+    const std::int64_t lost = io_->rejections_lost(c);
+    rejected_ += lost - lost_seen_[i];
+    refusals_[i] += lost - lost_seen_[i];
+    lost_seen_[i] = lost;
+  }
+}
 
-  // Waypoints wait in their ring until the controller has a state to start from: reset() would
-  // forget them.
-  if (started_) {
-    WaypointInput w;
-    while (io_->pop_waypoint(w)) {
-      Waypoint wp;
-      wp.position = Eigen::Vector3d(w.position[0], w.position[1], w.position[2]);
-      wp.orientation = Eigen::Quaterniond(w.orientation[0], w.orientation[1], w.orientation[2],
-                                          w.orientation[3]);
-      wp.duration = w.duration;
-      wp.replace = w.replace;
-      wp.id = w.id;
-      const WaypointError e = controller_->add_waypoint(w.arm, wp);
-      if (e != WaypointError::kNone) {
-        Rejection why;
-        set_reason(why, "WAYPOINT %lld: %s", static_cast<long long>(w.id), to_string(e));
-        reject(why.view());
-      }
+void Daemon::read_waypoints() noexcept {
+  WaypointInput w;
+  while (io_->pop_waypoint(w)) {
+    const WaypointError e = controller_->add_waypoint(w.arm, w.waypoint);
+    if (e != WaypointError::kNone) {
+      Rejection why;
+      protocol::refuse(why,
+                       e == WaypointError::kQueueFull ? protocol::Refusal::kFull
+                                                      : protocol::Refusal::kOutOfRange,
+                       "WAYPOINT %lld: %s", static_cast<long long>(w.waypoint.id), to_string(e));
+      reject(why);
     }
   }
+}
+
+void Daemon::read() noexcept {
+  read_states();
+  read_rejections();
+  // Waypoints wait in their ring until the controller has a state to start from: reset() would
+  // forget them.
+  if (started_) read_waypoints();
   ObstacleInput o;
   while (io_->pop_obstacle(o)) apply_obstacle(o);
 }
@@ -204,69 +211,71 @@ Daemon::ObstacleId* Daemon::find_obstacle(int sender) noexcept {
   return nullptr;
 }
 
-void Daemon::apply_obstacle(const ObstacleInput& o) noexcept {
-  using O = ikinqp::obstacle_t;
+void Daemon::add_obstacle(const ObstacleInput& o, ObstacleId* known) noexcept {
   CollisionWorld& world = controller_->collision_world();
-  const Eigen::Vector3d velocity(o.velocity[0], o.velocity[1], o.velocity[2]);
+  // ADD of an id in use replaces that obstacle: a sender may repeat its ADD safely.
+  if (known != nullptr) {
+    world.remove_obstacle(known->world);
+    *known = ObstacleId{};
+  }
   // Moved on from the time it holds at to the newest STATE, as the sim does.
-  const double lead = config::obstacle_lead(o.utime, state_.utime);
-  const Eigen::Isometry3d pose =
-      Eigen::Translation3d(Eigen::Vector3d(o.position[0], o.position[1], o.position[2]) +
-                           lead * velocity) *
-      Eigen::Quaterniond(o.orientation[0], o.orientation[1], o.orientation[2], o.orientation[3]);
-  ObstacleId* known = find_obstacle(o.id);
-  ObstacleStatus result = ObstacleStatus::kOk;
-  if (o.action == O::CLEAR) {
+  Eigen::Isometry3d pose = o.pose;
+  pose.translation() += config::obstacle_lead(o.utime, state_.utime) * o.velocity;
+  int id = -1;
+  const ObstacleStatus result = world.add_obstacle(o.shape, pose, o.velocity, id);
+  Rejection why;
+  if (result == ObstacleStatus::kOk) {
+    const auto slot = static_cast<std::size_t>(id) % obstacle_ids_.size();
+    obstacle_ids_[slot] = ObstacleId{o.id, id};
+    slot_moved_[slot] = true;
+  } else if (result == ObstacleStatus::kFull) {
+    protocol::refuse(why, protocol::Refusal::kFull, "OBSTACLE %d: all %zu slots in use", o.id,
+                     obstacle_ids_.size());
+    reject(why);
+  } else {
+    protocol::refuse(why, protocol::Refusal::kBadSize, "OBSTACLE %d: %s", o.id,
+                     obstacle_status_name(result));
+    reject(why);
+  }
+}
+
+void Daemon::apply_obstacle(const ObstacleInput& o) noexcept {
+  using A = protocol::ObstacleAction;
+  CollisionWorld& world = controller_->collision_world();
+  if (o.action == A::kClear) {
     for (ObstacleId& e : obstacle_ids_) {
       if (e.sender >= 0) world.remove_obstacle(e.world);
       e = ObstacleId{};
     }
     return;
   }
-  if (o.action == O::ADD) {
-    // ADD of an id in use replaces that obstacle: a sender may repeat its ADD safely.
-    if (known != nullptr) {
-      world.remove_obstacle(known->world);
-      *known = ObstacleId{};
-    }
-    ObstacleId* slot = find_obstacle(-1);
-    const Eigen::Isometry3d at_origin = Eigen::Isometry3d::Identity();
-    Shape shape;
-    switch (o.shape) {
-      case O::SPHERE:
-        shape = Shape::sphere(Eigen::Vector3d::Zero(), o.size[0]);
-        break;
-      case O::CAPSULE:
-        shape = Shape::capsule(Eigen::Vector3d(0, 0, -o.size[1]), Eigen::Vector3d(0, 0, o.size[1]),
-                               o.size[0]);
-        break;
-      case O::BOX:
-        shape = Shape::box(at_origin, Eigen::Vector3d(o.size[0], o.size[1], o.size[2]));
-        break;
-      default:
-        shape = Shape::cylinder(at_origin, o.size[0], o.size[1]);
-        break;
-    }
-    int id = -1;
-    result =
-        slot == nullptr ? ObstacleStatus::kFull : world.add_obstacle(shape, pose, velocity, id);
-    if (result == ObstacleStatus::kOk) *slot = ObstacleId{o.id, id};
-  } else if (known == nullptr) {
+  ObstacleId* known = find_obstacle(o.id);
+  if (o.action == A::kAdd) return add_obstacle(o, known);
+  ObstacleStatus result = ObstacleStatus::kUnknownId;
+  if (known == nullptr) {
     result = ObstacleStatus::kUnknownId;
-  } else if (o.action == O::MOVE) {
-    result = world.move_obstacle(known->world, pose, velocity);
-  } else if (o.action == O::REMOVE) {
+  } else if (o.action == A::kMove) {
+    Eigen::Isometry3d pose = o.pose;
+    pose.translation() += config::obstacle_lead(o.utime, state_.utime) * o.velocity;
+    result = world.move_obstacle(known->world, pose, o.velocity);
+    if (result == ObstacleStatus::kOk) {
+      slot_moved_[static_cast<std::size_t>(known->world) % obstacle_ids_.size()] = true;
+    }
+  } else if (o.action == A::kRemove) {
     result = world.remove_obstacle(known->world);
     *known = ObstacleId{};
-  } else if (o.action == O::ATTACH) {
+  } else if (o.action == A::kAttach) {
     result = world.attach_obstacle(known->world, o.arm, o.link);
-  } else if (o.action == O::DETACH) {
+  } else if (o.action == A::kDetach) {
     result = world.detach_obstacle(known->world);
   }
   if (result != ObstacleStatus::kOk) {
+    const protocol::Refusal code = result == ObstacleStatus::kUnknownId
+                                       ? protocol::Refusal::kUnknownId
+                                       : protocol::Refusal::kAttachment;
     Rejection why;
-    set_reason(why, "OBSTACLE %d: %s", o.id, obstacle_status_name(result));
-    reject(why.view());
+    protocol::refuse(why, code, "OBSTACLE %d: %s", o.id, obstacle_status_name(result));
+    reject(why);
   }
 }
 
@@ -291,17 +300,26 @@ void Daemon::update() noexcept {
     reason_ = "STATE stale: reference held";
     return;
   }
-  if (stale_) {
-    std::fprintf(stderr, "ikinqp-daemon: STATE fresh again: tracking resumes\n");
-    stale_ = false;
+  measure();
+  if (stale_ || resync_) {
+    // The arm may have moved while nobody listened (a restart, an e-stop, hand-guiding).
+    std::fprintf(stderr, "ikinqp-daemon: %s: reference resynced to the measured joints\n",
+                 stale_ ? "STATE fresh again" : "new STATE stream");
+    controller_->resync(q_measured_);
+    ++resyncs_;
+    stale_ = resync_ = false;
   }
-  outcome_ = controller_->update();
+  CycleInput input;
+  new (&input.q_measured) Eigen::Map<const Eigen::VectorXd>(q_measured_.data(), q_measured_.size());
+  outcome_ = controller_->update(input);
+  if (outcome_ == CycleOutcome::kTrackingFault) ++resyncs_;
   controller_ran_ = true;
   ++cycle_;
   cycled_step_ = state_.step;
   new_state_ = false;
-  status_outcome_ = to_status(outcome_);
+  status_outcome_ = protocol::wire(outcome_);
   reason_ = controller_->stats().reason;
+  note_obstacle_jumps();
   if (dump_.is_open()) {
     char comment[64];
     std::snprintf(comment, sizeof(comment), "cycle %lld %s", static_cast<long long>(cycle_),
@@ -312,6 +330,49 @@ void Daemon::update() noexcept {
       // A debug aid: a failing dump must not stop control.
     }
   }
+}
+
+void Daemon::note_obstacle_jumps() noexcept {
+  const CollisionWorld& world = controller_->collision_world();
+  const double d_buff = controller_->settings().d_buff;
+  for (int k = 0; k < world.num_pairs(); ++k) {
+    const PairState& p = world.pair(k);
+    const double d = p.active ? p.distance : std::numeric_limits<double>::infinity();
+    double& last = last_distance_[static_cast<std::size_t>(k)];
+    const auto moved = [&](const BodyRef& b) {
+      return b.kind == BodyKind::kObstacle && slot_moved_[static_cast<std::size_t>(b.index)];
+    };
+    if (d < d_buff && !(last < d_buff) && (moved(p.body_a) || moved(p.body_b))) {
+      ++obstacle_jumps_;
+      pair_name(k, last_obstacle_jump_);
+    }
+    last = d;
+  }
+  std::fill(slot_moved_.begin(), slot_moved_.end(), false);
+}
+
+void Daemon::pair_name(int k, std::string& out) const noexcept {
+  const PairState& p = controller_->collision_world().pair(k);
+  const std::string_view fixed = controller_->pair_name(k);
+  const std::size_t bar = fixed.find('|');
+  char text[2 * protocol::kMaxNameLength + 2];
+  std::size_t n = 0;
+  const auto side = [&](const BodyRef& b, std::string_view name) {
+    const std::size_t room = sizeof(text) - n;
+    const int sender = b.kind == BodyKind::kObstacle
+                           ? obstacle_ids_[static_cast<std::size_t>(b.index)].sender
+                           : -1;
+    const int w =
+        b.kind == BodyKind::kObstacle && sender >= 0
+            ? protocol::obstacle_name(text + n, room, sender)
+            : std::snprintf(text + n, room, "%.*s", static_cast<int>(name.size()), name.data());
+    n = std::min(sizeof(text) - 1, n + static_cast<std::size_t>(std::max(0, w)));
+  };
+  side(p.body_a, fixed.substr(0, bar));
+  if (n + 1 < sizeof(text)) text[n++] = '|';
+  text[n] = '\0';
+  side(p.body_b, bar == std::string_view::npos ? std::string_view() : fixed.substr(bar + 1));
+  assign_bounded(out, text);
 }
 
 void Daemon::fill_command() noexcept {
@@ -342,7 +403,7 @@ void Daemon::fill_status() noexcept {
   status_.outcome = status_outcome_;
   assign_bounded(status_.reason, reason_);
   const QpStatus qp = st.outcome == CycleOutcome::kOk ? st.qp_status : st.fallback_status;
-  status_.qp_status = static_cast<std::int8_t>(qp);
+  status_.qp_status = protocol::wire(qp);
   status_.profile = controller_->settings().profile == Profile::kVersine
                         ? ikinqp::status_t::VERSINE
                         : ikinqp::status_t::QUINTIC;
@@ -354,12 +415,21 @@ void Daemon::fill_status() noexcept {
   status_.pairs_checked = ran ? st.pairs_checked : 0;
   status_.collision_rows = ran ? st.collision_rows : 0;
   status_.min_distance = ran ? st.min_distance : std::numeric_limits<double>::infinity();
-  assign_bounded(status_.min_pair,
-                 ran && st.min_pair >= 0 ? controller_->pair_name(st.min_pair).c_str() : "");
+  if (ran && st.min_pair >= 0) {
+    pair_name(st.min_pair, status_.min_pair);
+  } else {
+    status_.min_pair.clear();
+  }
   status_.deadline_misses = pacer_.misses();
   status_.rejected_inputs = rejected_;
   assign_bounded(status_.last_rejection, last_rejection_.data());
+  std::copy(refusals_.begin(), refusals_.end(), status_.refusals.begin());
   status_.state_age = state_age_;
+  status_.state_sender = stream_.sender();
+  status_.tracking_deviation = ran ? st.tracking_deviation : 0.0;
+  status_.resyncs = resyncs_;
+  status_.obstacle_jumps = obstacle_jumps_;
+  assign_bounded(status_.last_obstacle_jump, last_obstacle_jump_.c_str());
   for (int k = 0; k < controller_->num_arms(); ++k) {
     const auto i = static_cast<std::size_t>(k);
     if (!started_) {

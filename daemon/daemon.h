@@ -15,9 +15,11 @@
 
 #include "ikinqp/controller.h"
 #include "ikinqp_common/scenario.h"
+#include "ikinqp_protocol/refusal.h"
 #include "lcm_io.h"
 #include "options.h"
 #include "realtime.h"
+#include "state_stream.h"
 
 namespace ikinqp::daemon {
 
@@ -48,15 +50,23 @@ class Daemon {
   bool lockstep() const noexcept { return lockstep_; }
 
  private:
-  // Sender's obstacle id -> collision-world id; one entry per obstacle slot, -1 = free.
+  // Sender's obstacle id per collision-world slot (world id % capacity); -1 = free.
   struct ObstacleId {
     int sender = -1;
     int world = -1;
   };
 
+  void read_states() noexcept;
+  void read_rejections() noexcept;
+  void read_waypoints() noexcept;
   void apply_obstacle(const ObstacleInput& o) noexcept;
+  void add_obstacle(const ObstacleInput& o, ObstacleId* known) noexcept;
   ObstacleId* find_obstacle(int sender) noexcept;
-  void reject(std::string_view reason) noexcept;
+  void measure() noexcept;  // q_measured_ from state_
+  void note_obstacle_jumps() noexcept;
+  // "<body>|<body>" of pair k, runtime obstacles named by their sender's id.
+  void pair_name(int k, std::string& out) const noexcept;
+  void reject(const Rejection& why) noexcept;
   void fill_command() noexcept;
   void fill_status() noexcept;
   template <typename Message>
@@ -71,25 +81,33 @@ class Daemon {
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<LcmIo> io_;
   Pacer pacer_;
+  StateStream stream_;
 
   // Cycle state.
   bool started_ = false;           // a STATE arrived and the controller was reset from it
   bool new_state_ = false;         // read() saw a STATE step not cycled on yet (lockstep)
+  bool resync_ = false;            // the next update() resyncs to the measured state
   bool stale_ = false;             // in a stale-state episode
   std::int64_t cycle_ = 0;         // controller cycles run (STATUS.cycle, COMMAND.cycle)
   std::int64_t updates_ = 0;       // update() calls, whatever they did (--cycles counts these)
-  StateInput state_;               // newest STATE
+  std::int64_t resyncs_ = 0;       // resyncs to the measured state, since start
+  StateInput state_;               // newest STATE of the followed sender
   std::int64_t cycled_step_ = -1;  // STATE step of the last update
   std::int64_t rejected_ = 0;
-  std::int64_t lost_seen_ = 0;  // LcmIo::rejections_lost() already counted
-  std::array<char, kReasonSize> last_rejection_{};
+  protocol::RefusalCounts refusals_{};
+  protocol::RefusalCounts lost_seen_{};  // LcmIo::rejections_lost() already counted
+  std::array<char, protocol::kReasonSize> last_rejection_{};
   CycleOutcome outcome_ = CycleOutcome::kOk;
   std::int8_t status_outcome_ = ikinqp::status_t::NO_STATE;
   bool controller_ran_ = false;  // this cycle's update() ran the controller (its stats are new)
   const char* reason_ = "";
   double state_age_ = -1.0;  // [s]; -1 before the first STATE
   Eigen::VectorXd q_measured_;
-  std::vector<ObstacleId> obstacle_ids_;
+  std::vector<ObstacleId> obstacle_ids_;  // by slot
+  std::vector<bool> slot_moved_;          // by slot: an ADD/MOVE applied since the last cycle
+  std::vector<double> last_distance_;     // per pair, at the last cycle [m]; +inf: not checked
+  std::int64_t obstacle_jumps_ = 0;
+  std::string last_obstacle_jump_;
 
   // Preallocated messages and their encoding buffers.
   ikinqp::command_t command_;

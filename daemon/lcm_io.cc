@@ -56,48 +56,48 @@ void LcmIo::on_obstacle(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmI
 }
 
 void LcmIo::reject(const Rejection& why) noexcept {
-  if (!rejections_.push(why)) lost_.fetch_add(1, std::memory_order_relaxed);
+  if (!rejections_.push(why)) {
+    lost_[static_cast<std::size_t>(protocol::wire(why.code))].fetch_add(1,
+                                                                        std::memory_order_relaxed);
+  }
 }
 
 void LcmIo::on_packet(Channel channel, const void* data, int size) noexcept {
+  using protocol::Refusal;
+  using protocol::refuse;
   Rejection why;
-  // The LCM message objects inside the decoder may grow on the first messages; an allocation
-  // failure there rejects the packet rather than ending the receive thread.
-  try {
-    switch (channel) {
-      case Channel::kState: {
-        StateInput s;
-        if (!decoder_.decode_state(data, size, s, why)) break;
-        s.received_ns = monotonic_ns();
-        if (!states_.push(s)) {
-          set_reason(why, "STATE: queue full (cycle thread stalled), step %lld dropped",
-                     static_cast<long long>(s.step));
-          break;
-        }
-        state_arrived_.release();
-        return;
+  switch (channel) {
+    case Channel::kState: {
+      StateInput s;
+      if (!decoder_.decode_state(data, size, s, why)) break;
+      s.received_ns = monotonic_ns();
+      if (!states_.push(s)) {
+        refuse(why, Refusal::kFull, "STATE: queue full (cycle thread stalled), step %lld dropped",
+               static_cast<long long>(s.step));
+        break;
       }
-      case Channel::kWaypoint: {
-        WaypointInput w;
-        if (!decoder_.decode_waypoint(data, size, w, why)) break;
-        if (!waypoints_.push(w)) {
-          set_reason(why, "WAYPOINT %lld: queue full", static_cast<long long>(w.id));
-          break;
-        }
-        return;
-      }
-      case Channel::kObstacle: {
-        ObstacleInput o;
-        if (!decoder_.decode_obstacle(data, size, o, why)) break;
-        if (!obstacles_.push(o)) {
-          set_reason(why, "OBSTACLE %d: queue full", o.id);
-          break;
-        }
-        return;
-      }
+      state_arrived_.release();
+      return;
     }
-  } catch (const std::exception& e) {
-    set_reason(why, "input dropped: %.100s", e.what());
+    case Channel::kWaypoint: {
+      WaypointInput w;
+      if (!decoder_.decode_waypoint(data, size, w, why)) break;
+      if (!waypoints_.push(w)) {
+        refuse(why, Refusal::kFull, "WAYPOINT %lld: queue full",
+               static_cast<long long>(w.waypoint.id));
+        break;
+      }
+      return;
+    }
+    case Channel::kObstacle: {
+      ObstacleInput o;
+      if (!decoder_.decode_obstacle(data, size, o, why)) break;
+      if (!obstacles_.push(o)) {
+        refuse(why, Refusal::kFull, "OBSTACLE %d: queue full", o.id);
+        break;
+      }
+      return;
+    }
   }
   reject(why);
 }

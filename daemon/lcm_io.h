@@ -1,9 +1,11 @@
-// The daemon's LCM side. A receive thread handles LCM with a timeout, decodes and validates
-// STATE, WAYPOINT and OBSTACLE (raw subscriptions, so a packet that does not decode is counted,
-// not silently lost) and pushes plain structs into SPSC rings. The cycle thread drains the rings
+// The daemon's LCM side. A receive thread handles LCM with a timeout, decodes and checks STATE,
+// WAYPOINT and OBSTACLE through the protocol (raw subscriptions: nothing is decoded inside LCM, so
+// no packet can throw out of its handler, and one that is refused is counted by reason) and
+// pushes plain structs into SPSC rings. The cycle thread drains the rings
 // and publishes pre-encoded buffers; neither side allocates in steady state.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <lcm/lcm-cpp.hpp>
@@ -13,10 +15,16 @@
 #include <vector>
 
 #include "ikinqp_common/scenario.h"
-#include "messages.h"
+#include "ikinqp_protocol/decoder.h"
 #include "spsc_ring.h"
 
 namespace ikinqp::daemon {
+
+using protocol::ArmInfo;
+using protocol::ObstacleInput;
+using protocol::Rejection;
+using protocol::StateInput;
+using protocol::WaypointInput;
 
 class LcmIo {
  public:
@@ -39,8 +47,10 @@ class LcmIo {
   bool pop_waypoint(WaypointInput& out) noexcept { return waypoints_.pop(out); }
   bool pop_obstacle(ObstacleInput& out) noexcept { return obstacles_.pop(out); }
   bool pop_rejection(Rejection& out) noexcept { return rejections_.pop(out); }
-  // Rejections whose text did not fit the ring (counted, reason lost).
-  std::int64_t rejections_lost() const noexcept { return lost_.load(std::memory_order_relaxed); }
+  // Rejections of a code whose text did not fit the ring (counted, text lost).
+  std::int64_t rejections_lost(int code) const noexcept {
+    return lost_[static_cast<std::size_t>(code)].load(std::memory_order_relaxed);
+  }
   // Lockstep: waits until a STATE arrived (true) or timeout_s passed (false) [s].
   bool wait_state(double timeout_s) noexcept;
 
@@ -48,7 +58,7 @@ class LcmIo {
   bool publish(const std::string& channel, const std::uint8_t* data, int size) noexcept;
 
   const config::LcmConfig& channels() const noexcept { return channels_; }
-  const Decoder& decoder() const noexcept { return decoder_; }
+  const protocol::Decoder& decoder() const noexcept { return decoder_; }
   bool transport_failed() const noexcept { return failed_.load(std::memory_order_relaxed); }
 
  private:
@@ -65,8 +75,8 @@ class LcmIo {
   SpscRing<Rejection, 64> rejections_;
   config::LcmConfig channels_;
   lcm::LCM lcm_;
-  Decoder decoder_;  // receive thread only
-  std::atomic<std::int64_t> lost_{0};
+  protocol::Decoder decoder_;  // receive thread only
+  std::array<std::atomic<std::int64_t>, protocol::kNumRefusals> lost_{};
   std::counting_semaphore<1 << 20> state_arrived_{0};
   std::atomic<bool> running_{false};
   std::atomic<bool> failed_{false};

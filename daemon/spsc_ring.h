@@ -1,5 +1,6 @@
-// A fixed-capacity single-producer/single-consumer ring of trivially copyable values: the receive
-// thread pushes, the cycle thread pops; neither blocks nor allocates.
+// A fixed-capacity single-producer/single-consumer ring of fixed-size values (plain data, Eigen
+// fixed-size types): the receive thread pushes, the cycle thread pops; neither blocks nor
+// allocates.
 #pragma once
 
 #include <array>
@@ -12,7 +13,9 @@ namespace ikinqp::daemon {
 template <typename T, std::size_t Capacity>
 class SpscRing {
   static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0, "capacity: a power of two");
-  static_assert(std::is_trivially_copyable_v<T>, "ring values are copied as plain data");
+  // Copies must not allocate: fixed-size values only (a std::string or a vector is not
+  // trivially destructible; Eigen's fixed-size types are).
+  static_assert(std::is_trivially_destructible_v<T>, "ring values are fixed-size data");
 
  public:
   static constexpr std::size_t capacity() noexcept { return Capacity; }

@@ -21,7 +21,7 @@ target_include_directories(ikinqp_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 get_target_property(IKINQP_MUJOCO_INCLUDES mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(ikinqp_sim SYSTEM PUBLIC ${IKINQP_MUJOCO_INCLUDES})
 target_link_libraries(ikinqp_sim
-  PUBLIC ikinqp_common ikinqp_lcmtypes mujoco::mujoco Eigen3::Eigen
+  PUBLIC ikinqp_common ikinqp_protocol ikinqp_lcmtypes mujoco::mujoco Eigen3::Eigen
   PRIVATE ikinqp_urdfdom glfw ZLIB::ZLIB ikinqp_warnings)
 
 add_executable(ikinqp-sim main.cc)

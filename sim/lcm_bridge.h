@@ -1,14 +1,15 @@
-// The sim's LCM side: COMMAND and OBSTACLE in, STATE out. Received commands are decoded and
-// queued; the run loop decides when they apply (at once in real time, one per step in lockstep).
+// The sim's LCM side: COMMAND and OBSTACLE in, STATE out. Packets are decoded and checked by the
+// protocol (raw subscriptions: nothing is decoded inside LCM's handler, so no packet can throw
+// out of it); commands are queued and the run loop decides when they apply (at once in real
+// time, one per step in lockstep).
 #pragma once
 
-#include <ikinqp/command_t.hpp>
-#include <ikinqp/obstacle_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 #include <optional>
 #include <string>
 
 #include "ikinqp_common/scenario.h"
+#include "ikinqp_protocol/decoder.h"
 #include "simulator.h"
 
 namespace ikinqp::sim {
@@ -32,19 +33,28 @@ class LcmBridge {
 
   void publish_state();
   std::int64_t rejected() const { return rejected_; }  // refused COMMAND/OBSTACLE messages
+  const protocol::RefusalCounts& refusals() const { return refusals_; }
+  std::int64_t sender() const { return sender_; }  // this run's state_t.sender
   // Counts a refused COMMAND (the simulator refused it after decoding) and says why.
-  void refuse_command(const std::string& why) { reject(channels_.command_channel, why); }
+  void refuse_command(const std::string& why);
+
+  // The receive path of one packet (LCM's handlers call them; tests too).
+  void on_command_packet(const void* data, int size) noexcept;
+  void on_obstacle_packet(const void* data, int size) noexcept;
 
  private:
-  void on_command(const lcm::ReceiveBuffer*, const std::string&, const ikinqp::command_t* msg);
-  void on_obstacle(const lcm::ReceiveBuffer*, const std::string&, const ikinqp::obstacle_t* msg);
-  void reject(const std::string& channel, const std::string& why);
+  static void on_command(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmBridge* self);
+  static void on_obstacle(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmBridge* self);
+  void reject(const std::string& channel, const protocol::Rejection& why) noexcept;
 
   Simulator& sim_;
   config::LcmConfig channels_;
   lcm::LCM lcm_;
+  protocol::Decoder decoder_;
+  std::int64_t sender_;
   std::optional<ReceivedCommand> pending_;
   std::int64_t rejected_ = 0;
+  protocol::RefusalCounts refusals_{};
   std::string last_rejection_;
 };
 

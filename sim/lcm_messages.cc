@@ -6,9 +6,10 @@
 
 namespace ikinqp::sim {
 
-ikinqp::state_t to_message(const SimState& s) {
+ikinqp::state_t to_message(const SimState& s, std::int64_t sender) {
   ikinqp::state_t m{};
   m.utime = std::llround(s.time * 1e6);
+  m.sender = sender;
   m.step = s.step;
   m.command_cycle = s.command_cycle;
   m.num_arms = static_cast<std::int32_t>(s.arms.size());
@@ -35,73 +36,70 @@ ikinqp::state_t to_message(const SimState& s) {
   return m;
 }
 
-std::string from_message(const ikinqp::command_t& msg, const std::vector<ArmLayout>& arms,
-                         Command& out) {
-  out.cycle = msg.cycle;
-  out.arms.clear();
-  if (msg.num_arms != static_cast<std::int32_t>(msg.arms.size())) return "num_arms mismatch";
-  for (const ikinqp::arm_command_t& a : msg.arms) {
-    int index = -1;
-    for (std::size_t k = 0; k < arms.size(); ++k) {
-      if (arms[k].name == a.name) index = static_cast<int>(k);
-    }
-    if (index < 0) return "unknown arm '" + a.name + "'";
-    if (a.dof != arms[index].dofs()) {
-      return "arm '" + a.name + "': dof " + std::to_string(a.dof) + ", expected " +
-             std::to_string(arms[index].dofs());
-    }
-    out.arms.push_back({index, a.q_ref, a.qd_ref, a.qdd_ref});
+Command to_command(const protocol::CommandInput& in, const std::vector<ArmLayout>& arms) {
+  Command out;
+  out.cycle = in.cycle;
+  for (std::size_t k = 0; k < arms.size(); ++k) {
+    const auto n = static_cast<std::size_t>(arms[k].dofs());
+    const auto* q = in.q_ref[k].data();
+    const auto* qd = in.qd_ref[k].data();
+    const auto* qdd = in.qdd_ref[k].data();
+    out.arms.push_back({static_cast<int>(k), std::vector<double>(q, q + n),
+                        std::vector<double>(qd, qd + n), std::vector<double>(qdd, qdd + n)});
   }
-  return {};
+  return out;
 }
 
-std::string apply_obstacle(const ikinqp::obstacle_t& msg, ObstaclePool& pool, double now) {
-  const Eigen::Vector3d v(msg.velocity[0], msg.velocity[1], msg.velocity[2]);
+namespace {
+
+ObstacleSpec to_spec(const protocol::ObstacleInput& in, const Eigen::Isometry3d& pose) {
+  ObstacleSpec spec;
+  spec.type = in.shape.type;
+  switch (in.shape.type) {
+    case ShapeType::kSphere:
+      spec.size = Eigen::Vector3d(in.shape.radius, 0.0, 0.0);
+      break;
+    case ShapeType::kCapsule:
+    case ShapeType::kCylinder:
+      spec.size = Eigen::Vector3d(in.shape.radius, in.shape.half_length, 0.0);
+      break;
+    default:
+      spec.size = in.shape.half_extents;
+      break;
+  }
+  spec.position = pose.translation();
+  spec.orientation = Eigen::Quaterniond(pose.linear());
+  spec.velocity = in.velocity;
+  return spec;
+}
+
+}  // namespace
+
+std::string apply_obstacle(const protocol::ObstacleInput& in,
+                           const std::vector<protocol::ArmInfo>& arms, ObstaclePool& pool,
+                           double now) {
+  using A = protocol::ObstacleAction;
   // Moved on from the time it holds at to now, as the daemon does.
-  const double lead = config::obstacle_lead(msg.utime, std::llround(now * 1e6));
-  const Eigen::Vector3d p =
-      Eigen::Vector3d(msg.position[0], msg.position[1], msg.position[2]) + lead * v;
-  const Eigen::Quaterniond q(msg.orientation[0], msg.orientation[1], msg.orientation[2],
-                             msg.orientation[3]);
-  switch (msg.action) {
-    case ikinqp::obstacle_t::ADD: {
-      ObstacleSpec spec;
-      switch (msg.shape) {
-        case ikinqp::obstacle_t::SPHERE:
-          spec.type = ShapeType::kSphere;
-          break;
-        case ikinqp::obstacle_t::CAPSULE:
-          spec.type = ShapeType::kCapsule;
-          break;
-        case ikinqp::obstacle_t::BOX:
-          spec.type = ShapeType::kBox;
-          break;
-        case ikinqp::obstacle_t::CYLINDER:
-          spec.type = ShapeType::kCylinder;
-          break;
-        default:
-          return "unknown shape " + std::to_string(msg.shape);
-      }
-      spec.size = Eigen::Vector3d(msg.size[0], msg.size[1], msg.size[2]);
-      spec.position = p;
-      spec.orientation = q;
-      spec.velocity = v;
-      return pool.add(msg.id, spec);
+  Eigen::Isometry3d pose = in.pose;
+  pose.translation() += config::obstacle_lead(in.utime, std::llround(now * 1e6)) * in.velocity;
+  switch (in.action) {
+    case A::kAdd:
+      return pool.add(in.id, to_spec(in, pose));
+    case A::kMove:
+      return pool.move(in.id, pose.translation(), Eigen::Quaterniond(pose.linear()), in.velocity);
+    case A::kRemove:
+      return pool.remove(in.id);
+    case A::kAttach: {
+      const protocol::ArmInfo& arm = arms[static_cast<std::size_t>(in.arm)];
+      return pool.attach(in.id, arm.name, arm.links[static_cast<std::size_t>(in.link)]);
     }
-    case ikinqp::obstacle_t::MOVE:
-      return pool.move(msg.id, p, q, v);
-    case ikinqp::obstacle_t::REMOVE:
-      return pool.remove(msg.id);
-    case ikinqp::obstacle_t::ATTACH:
-      return pool.attach(msg.id, msg.arm, msg.link);
-    case ikinqp::obstacle_t::DETACH:
-      return pool.detach(msg.id);
-    case ikinqp::obstacle_t::CLEAR:
+    case A::kDetach:
+      return pool.detach(in.id);
+    case A::kClear:
       pool.clear();
       return {};
-    default:
-      return "unknown action " + std::to_string(msg.action);
   }
+  return "unknown action";
 }
 
 }  // namespace ikinqp::sim

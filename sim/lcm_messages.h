@@ -1,25 +1,29 @@
-// Between LCM messages and the simulator's own types; no transport here, so tests need no LCM.
+// Between the protocol's typed inputs and the simulator's own types, and the simulator's state to
+// STATE; no transport here, so tests need no LCM. Decoding and checking is the protocol's
+// (ikinqp_protocol/decoder.h), the same code the daemon runs.
 #pragma once
 
-#include <ikinqp/command_t.hpp>
-#include <ikinqp/obstacle_t.hpp>
 #include <ikinqp/state_t.hpp>
 #include <string>
+#include <vector>
 
+#include "ikinqp_protocol/inputs.h"
 #include "simulator.h"
 
 namespace ikinqp::sim {
 
-// utime is sim time [us].
-ikinqp::state_t to_message(const SimState& state);
+// utime is sim time [us]; `sender` names this run of the sim (state_t.sender).
+ikinqp::state_t to_message(const SimState& state, std::int64_t sender = 1);
 
-// Arms are matched by name; returns why the message was refused, empty when `out` is filled.
-std::string from_message(const ikinqp::command_t& msg, const std::vector<ArmLayout>& arms,
-                         Command& out);
+// A checked COMMAND (every arm, scenario order) as the simulator's command.
+Command to_command(const protocol::CommandInput& in, const std::vector<ArmLayout>& arms);
 
-// Applies an OBSTACLE message to the pool; returns why it was refused, empty when applied.
-// `now` is the sim time [s]: an ADD/MOVE pose stamped a little earlier (utime) is moved on by its
-// velocity to now (ikinqp_common/obstacle_time.h).
-std::string apply_obstacle(const ikinqp::obstacle_t& msg, ObstaclePool& pool, double now = 0.0);
+// Applies a checked OBSTACLE to the pool; returns why the pool refused it (full, unknown id,
+// attached), empty when applied. `arms` gives the link names of ATTACH. `now` is the sim time
+// [s]: an ADD/MOVE pose stamped a little earlier (utime) is moved on by its velocity to now
+// (ikinqp_common/obstacle_time.h), as the daemon does.
+std::string apply_obstacle(const protocol::ObstacleInput& in,
+                           const std::vector<protocol::ArmInfo>& arms, ObstaclePool& pool,
+                           double now = 0.0);
 
 }  // namespace ikinqp::sim

@@ -22,7 +22,7 @@ int run(const ikinqp::sim::Options& o) {
     std::fprintf(stderr, "ikinqp-sim: wrote %s\n", o.snapshot.c_str());
     return 0;
   }
-  LcmBridge lcm(sim, scenario.lcm, o.lcm_url.empty() ? scenario.lcm.url : o.lcm_url);
+  LcmBridge lcm(sim, scenario.lcm, ikinqp::config::lcm_url(scenario, o.lcm_url));
   std::unique_ptr<Renderer> viewer;
   LoopOptions loop;
   loop.duration = o.duration;

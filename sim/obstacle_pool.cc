@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "collision_bits.h"
+#include "ikinqp_protocol/rules.h"
 #include "mjcf_builder.h"
 
 namespace ikinqp::sim {
@@ -14,8 +15,9 @@ bool finite(const Eigen::Vector3d& v) {
   return v.allFinite();
 }
 
+// The protocol's tolerance (ikinqp_protocol/rules.h): what the daemon takes, the sim takes too.
 bool unit(const Eigen::Quaterniond& q) {
-  return q.coeffs().allFinite() && std::abs(q.norm() - 1.0) < 1e-6;
+  return q.coeffs().allFinite() && std::abs(q.norm() - 1.0) <= protocol::kUnitQuaternionTolerance;
 }
 
 }  // namespace
@@ -125,13 +127,21 @@ std::string ObstaclePool::add(int id, const ObstacleSpec& spec) {
       rbound = z.x();
       break;
     case ShapeType::kCapsule:
+      // A capsule of zero length is a sphere (as in the daemon's distance code).
+      if (!(z.x() > 0.0 && z.y() >= 0.0) || !std::isfinite(z.x()) || !std::isfinite(z.y())) {
+        return "capsule radius must be > 0, half length >= 0";
+      }
+      type = z.y() > 0.0 ? mjGEOM_CAPSULE : mjGEOM_SPHERE;
+      geom_size = {z.x(), z.y(), 0.0};
+      rbound = z.x() + z.y();
+      break;
     case ShapeType::kCylinder:
       if (!(z.x() > 0.0 && z.y() > 0.0) || !std::isfinite(z.x()) || !std::isfinite(z.y())) {
         return "radius and half length must be > 0";
       }
-      type = spec.type == ShapeType::kCapsule ? mjGEOM_CAPSULE : mjGEOM_CYLINDER;
+      type = mjGEOM_CYLINDER;
       geom_size = {z.x(), z.y(), 0.0};
-      rbound = spec.type == ShapeType::kCapsule ? z.x() + z.y() : std::hypot(z.x(), z.y());
+      rbound = std::hypot(z.x(), z.y());
       break;
     case ShapeType::kBox:
       if (!(z.minCoeff() > 0.0) || !z.allFinite()) return "box half extents must be > 0";
@@ -156,7 +166,7 @@ std::string ObstaclePool::add(int id, const ObstacleSpec& spec) {
   m_->geom_conaffinity[s->geom] = collision_bits::kWorldAffinity;
   Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
   p.translation() = spec.position;
-  p.linear() = spec.orientation.toRotationMatrix();
+  p.linear() = spec.orientation.normalized().toRotationMatrix();
   set_pose(*s, p);
   return {};
 }
@@ -171,7 +181,7 @@ std::string ObstaclePool::move(int id, const Eigen::Vector3d& position,
   if (!unit(orientation)) return "orientation is not a unit quaternion";
   Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
   p.translation() = position;
-  p.linear() = orientation.toRotationMatrix();
+  p.linear() = orientation.normalized().toRotationMatrix();
   set_pose(*s, p);
   s->velocity = velocity;
   return {};

@@ -1,6 +1,10 @@
 #include "simulator.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+
+#include "ikinqp_protocol/decoder.h"
 
 #include "mjcf_builder.h"
 #include "setup_error.h"
@@ -47,16 +51,22 @@ Simulator::Simulator(const config::Scenario& scenario, int obstacle_slots) : sce
   qd_ref_.assign(nv, 0.0);
   qdd_ref_.assign(nv, 0.0);
   tau_.assign(nv, 0.0);
+  v_max_.assign(nv, std::numeric_limits<double>::infinity());
+  const std::vector<protocol::ArmInfo> infos = protocol::arm_infos(scenario_);
   for (std::size_t k = 0; k < layouts_.size(); ++k) {
     const ArmLayout& l = layouts_[k];
     const std::vector<double>& q0 = scenario_.arms[k].q_init;
     for (int j = 0; j < l.dofs(); ++j) {
       effort[l.dof[j]] = l.effort[j];
+      v_max_[l.dof[j]] = infos[k].v_max[static_cast<std::size_t>(j)];
       const double q = q0.empty() ? 0.0 : q0[j];
       data_->qpos[l.qpos[j]] = q;
       q_ref_[l.dof[j]] = q;
     }
   }
+  target_q_ = q_ref_;
+  target_qd_ = qd_ref_;
+  target_qdd_ = qdd_ref_;
   control_ = std::make_unique<ComputedTorque>(
       std::move(nominal_model),
       ComputedTorqueGains{scenario_.sim.bandwidth, scenario_.sim.damping_ratio}, std::move(effort));
@@ -92,9 +102,9 @@ std::string Simulator::apply(const Command& command) {
   for (const ArmReference& r : command.arms) {
     const ArmLayout& l = layouts_[r.arm];
     for (int j = 0; j < l.dofs(); ++j) {
-      q_ref_[l.dof[j]] = r.q[j];
-      qd_ref_[l.dof[j]] = r.qd[j];
-      qdd_ref_[l.dof[j]] = r.qdd[j];
+      target_q_[l.dof[j]] = r.q[j];
+      target_qd_[l.dof[j]] = r.qd[j];
+      target_qdd_[l.dof[j]] = r.qdd[j];
     }
   }
   last_command_time_ = data_->time;
@@ -109,9 +119,11 @@ void Simulator::step() {
   if (!state_.holding && d->time - last_command_time_ >= scenario_.sim.command_timeout) {
     // Stale command: stay at the last reference (collision-checked by the daemon), at rest.
     state_.holding = true;
-    std::fill(qd_ref_.begin(), qd_ref_.end(), 0.0);
-    std::fill(qdd_ref_.begin(), qdd_ref_.end(), 0.0);
+    target_q_ = q_ref_;
+    std::fill(target_qd_.begin(), target_qd_.end(), 0.0);
+    std::fill(target_qdd_.begin(), target_qdd_.end(), 0.0);
   }
+  follow_target(m->opt.timestep);
   control_->compute(d->qpos, d->qvel, q_ref_, qd_ref_, qdd_ref_, tau_);
   for (const ArmLayout& l : layouts_) {
     for (int j = 0; j < l.dofs(); ++j) d->ctrl[l.actuator[j]] = tau_[l.dof[j]];
@@ -122,6 +134,24 @@ void Simulator::step() {
   ++state_.step;
   update_state();
   if (!state_.contacts.empty()) ++state_.contact_steps;
+}
+
+void Simulator::follow_target(double dt) {
+  // The reference moves to the command at most at the URDF velocity limit: whatever a command
+  // asks after a hold or a restart, the servo is never asked to catch up faster than that.
+  for (std::size_t i = 0; i < q_ref_.size(); ++i) {
+    const double gap = target_q_[i] - q_ref_[i];
+    const double reach = v_max_[i] * dt;
+    if (std::abs(gap) <= reach) {
+      q_ref_[i] = target_q_[i];
+      qd_ref_[i] = std::clamp(target_qd_[i], -v_max_[i], v_max_[i]);
+      qdd_ref_[i] = target_qdd_[i];
+    } else {
+      q_ref_[i] += std::copysign(reach, gap);
+      qd_ref_[i] = std::copysign(v_max_[i], gap);
+      qdd_ref_[i] = 0.0;
+    }
+  }
 }
 
 void Simulator::update_state() {

@@ -54,8 +54,9 @@ class Simulator {
   Simulator(const Simulator&) = delete;
   Simulator& operator=(const Simulator&) = delete;
 
-  // Takes the command as the reference from now on; returns why it was refused (unknown arm,
-  // wrong size, non-finite value), empty when taken.
+  // Takes the command as the target from now on (the applied reference follows it within the
+  // velocity limits); returns why it was refused (unknown arm, wrong size, non-finite value),
+  // empty when taken.
   std::string apply(const Command& command);
 
   // One physics step of timestep() [s] under computed-torque control.
@@ -73,6 +74,7 @@ class Simulator {
 
  private:
   void update_state();
+  void follow_target(double dt);  // q_ref_ toward target_q_ within the velocity limits
 
   const config::Scenario scenario_;
   std::string mjcf_;
@@ -82,8 +84,10 @@ class Simulator {
   std::unique_ptr<ComputedTorque> control_;
   std::unique_ptr<ObstaclePool> obstacles_;
   std::unique_ptr<ContactMonitor> contacts_;
-  std::vector<double> q_ref_, qd_ref_, qdd_ref_, tau_;  // per dof
-  double last_command_time_ = 0.0;                      // [s]
+  std::vector<double> q_ref_, qd_ref_, qdd_ref_, tau_;     // applied reference, per dof
+  std::vector<double> target_q_, target_qd_, target_qdd_;  // the last command, per dof
+  std::vector<double> v_max_;                              // URDF velocity limits [rad/s]
+  double last_command_time_ = 0.0;                         // [s]
   SimState state_;
 };
 

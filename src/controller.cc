@@ -37,6 +37,8 @@ const char* to_string(CycleOutcome outcome) noexcept {
       return "softened";
     case CycleOutcome::kHeld:
       return "held";
+    case CycleOutcome::kTrackingFault:
+      return "tracking fault";
   }
   return "unknown";
 }
@@ -191,6 +193,22 @@ void Controller::reset(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
     }
   }
   stats_ = CycleStats{};
+}
+
+void Controller::resync(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
+  for (const Arm& arm : arms_) {
+    q_.segment(arm.offset, arm.dof) =
+        q.segment(arm.offset, arm.dof).cwiseMax(arm.model->q_min()).cwiseMin(arm.model->q_max());
+  }
+  v_.setZero();
+  v_prev_.setZero();
+  a_.setZero();
+  solver_.reset_warm_start();
+  compute_kinematics();
+  for (Arm& arm : arms_) {
+    arm.trajectory.restart(arm.tip);
+    arm.desired = arm.trajectory.last();
+  }
 }
 
 WaypointError Controller::add_waypoint(int arm, const Waypoint& waypoint) noexcept {
@@ -397,8 +415,42 @@ void Controller::integrate(const Eigen::Ref<const Eigen::VectorXd>& v) noexcept 
   v_prev_ = v_;
 }
 
-CycleOutcome Controller::update() noexcept {
+CycleOutcome Controller::update(const CycleInput& input) noexcept {
   const auto start = std::chrono::steady_clock::now();
+  stats_.slack = 0.0;
+  stats_.outcome = CycleOutcome::kOk;
+  stats_.reason = "";
+  stats_.acceleration_scale = 1.0;
+  if (!apply_tracking_policy(input)) solve_cycle(start);
+  world_->advance_obstacles(dt_);  // where the obstacles will be at the next cycle
+  ++stats_.cycle;
+  stats_.cycle_time = seconds_since(start);
+  return stats_.outcome;
+}
+
+bool Controller::apply_tracking_policy(const CycleInput& input) noexcept {
+  stats_.tracking_deviation = 0.0;
+  if (input.q_measured.size() != n_) return false;
+  stats_.tracking_deviation = (q_ - input.q_measured).cwiseAbs().maxCoeff();
+  if (!(stats_.tracking_deviation <= settings_.tracking_tolerance)) {
+    stats_.outcome = CycleOutcome::kTrackingFault;
+    if (settings_.tracking_policy == TrackingPolicy::kResync) {
+      stats_.reason = "measured joints beyond tracking_tolerance: reference resynced";
+      resync(input.q_measured);
+      return false;  // the cycle goes on from the measured state
+    }
+    stats_.reason = "measured joints beyond tracking_tolerance: reference held";
+    stats_.build_time = stats_.solve_time = 0.0;
+    stats_.nwsr = stats_.nac = 0;
+    v_.setZero();
+    v_prev_.setZero();
+    a_.setZero();
+    return true;
+  }
+  return false;
+}
+
+void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexcept {
   compute_kinematics();
   for (Arm& arm : arms_) arm.trajectory.step(dt_, arm.tip, arm.desired);
   fill_qp();
@@ -408,10 +460,7 @@ CycleOutcome Controller::update() noexcept {
   stats_.qp_status = status;
   stats_.fallback_status = QpStatus::kOptimal;
   stats_.solve_time = solver_.result().solve_time;
-  stats_.slack = 0.0;
-  stats_.outcome = CycleOutcome::kOk;
-  stats_.reason = "";
-  stats_.acceleration_scale = 1.0;
+  const CycleOutcome entry = stats_.outcome;  // kTrackingFault stays the cycle's outcome
   if (status != QpStatus::kOptimal && settings_.acceleration_limit > 0.0) {
     // Acceleration bounds go first: position and velocity limits and clearances never do. They
     // are widened step by step, so v jumps no more than the other constraints make it.
@@ -425,7 +474,7 @@ CycleOutcome Controller::update() noexcept {
       if (status == QpStatus::kOptimal) break;
     }
     stats_.fallback_status = status;
-    stats_.outcome = CycleOutcome::kAccelerationRelaxed;
+    if (entry == CycleOutcome::kOk) stats_.outcome = CycleOutcome::kAccelerationRelaxed;
     stats_.reason = std::isinf(stats_.acceleration_scale)
                         ? "QP infeasible with acceleration bounds: solved without them"
                         : "QP infeasible with acceleration bounds: solved with them widened";
@@ -445,10 +494,6 @@ CycleOutcome Controller::update() noexcept {
     v_.setZero();
     integrate(v_);
   }
-  world_->advance_obstacles(dt_);  // where the obstacles will be at the next cycle
-  ++stats_.cycle;
-  stats_.cycle_time = seconds_since(start);
-  return stats_.outcome;
 }
 
 }  // namespace ikinqp

@@ -80,6 +80,14 @@ void PoseTrajectory::reset(const Eigen::Isometry3d& pose) noexcept {
   last_.rotation = pose.linear();
 }
 
+void PoseTrajectory::restart(const Eigen::Isometry3d& pose) noexcept {
+  segment_started_ = false;
+  t_ = 0.0;
+  last_ = PoseSample{};
+  last_.position = pose.translation();
+  last_.rotation = pose.linear();
+}
+
 WaypointError PoseTrajectory::push(const Waypoint& waypoint) noexcept {
   const WaypointError error = validate(waypoint);
   if (error != WaypointError::kNone) return error;

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <chrono>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -48,8 +49,16 @@ enum class CycleOutcome : std::uint8_t {
   kOk,                   // the QP was solved
   kAccelerationRelaxed,  // infeasible with the acceleration bounds: solved with them widened
                          // (acceleration_scale times) or, last, without them
-  kSoftened,  // infeasible: solved with slack on the collision rows (pairs below d_buff held)
-  kHeld,      // the softened QP failed too: v = 0
+  kSoftened,       // infeasible: solved with slack on the collision rows (pairs below d_buff held)
+  kHeld,           // the softened QP failed too: v = 0
+  kTrackingFault,  // the measured joints were beyond tracking_tolerance of the reference: the
+                   // tracking policy was applied (resync, or hold with v = 0)
+};
+
+// What a cycle is given (ruckig-style: a plain struct the caller fills).
+struct CycleInput {
+  // Measured joint positions [rad], stacked as q(); size 0: no measurement this cycle.
+  Eigen::Map<const Eigen::VectorXd> q_measured{nullptr, 0};
 };
 
 const char* to_string(CycleOutcome outcome) noexcept;
@@ -71,7 +80,8 @@ struct CycleStats {
   double slack = 0.0;         // collision-row slack of a softened cycle [m/s]
   // Acceleration bounds of the final solve, in units of acceleration_limit (+inf: dropped).
   double acceleration_scale = 1.0;
-  std::int64_t cycle = 0;  // cycles since reset()
+  double tracking_deviation = 0.0;  // max |q_ref - q_measured| at the cycle's start [rad]
+  std::int64_t cycle = 0;           // cycles since reset()
 };
 
 class Controller {
@@ -92,6 +102,9 @@ class Controller {
 
   // Starts from the stacked configuration q [rad] at rest; each arm holds its current pose.
   void reset(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept;
+  // Restarts the reference from q [rad] (clamped into the joint limits) at rest, keeping every
+  // queued waypoint: the active segment starts again, from the pose at q.
+  void resync(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept;
 
   // Queues a waypoint for an arm; rejected ones change nothing.
   WaypointError add_waypoint(int arm, const Waypoint& waypoint) noexcept;
@@ -100,8 +113,9 @@ class Controller {
   CollisionWorld& collision_world() noexcept { return *world_; }
   const CollisionWorld& collision_world() const noexcept { return *world_; }
 
-  // One cycle: kinematics, trajectories, QP, solve (with fallback), integration.
-  CycleOutcome update() noexcept;
+  // One cycle: the measured state checked against the reference (tracking policy), kinematics,
+  // trajectories, QP, solve (with fallback), integration.
+  CycleOutcome update(const CycleInput& input = CycleInput{}) noexcept;
 
   // Builds the QP of the current state and desired motion without solving it (for inspection:
   // update() does the same before its solve).
@@ -137,6 +151,9 @@ class Controller {
   };
 
   void compute_kinematics() noexcept;
+  // Tracking check of update(); true when the cycle is done (held).
+  bool apply_tracking_policy(const CycleInput& input) noexcept;
+  void solve_cycle(std::chrono::steady_clock::time_point start) noexcept;
   void fill_qp() noexcept;
   void fill_cost() noexcept;
   void fill_bounds() noexcept;

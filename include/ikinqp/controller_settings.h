@@ -10,6 +10,13 @@
 
 namespace ikinqp {
 
+// What a cycle does when the reference and the measured joints disagree by more than
+// tracking_tolerance (a restart, an e-stop, hand-guiding, a servo fault).
+enum class TrackingPolicy : std::uint8_t {
+  kResync,  // the reference restarts from the measured joints at rest; the waypoints go on
+  kHold,    // the reference holds (v = 0) until the joints are back within the tolerance
+};
+
 struct ControllerSettings {
   double d_buff = 0.02;                   // clearance kept between any pair [m]
   double d_infl = 0.15;                   // pairs farther apart get no row [m]
@@ -35,10 +42,12 @@ struct ControllerSettings {
   bool broad_phase = true;  // false: every candidate pair is checked every cycle
   bool warm_start = true;   // start each QP from the previous working set
   Profile profile = Profile::kQuintic;
-  int qp_max_iterations = 500;  // working-set changes per solve
-  double qp_max_time = 5e-4;    // per solve [s]
-  int obstacle_capacity = 16;   // runtime obstacle slots
-  std::string dump_qp;          // adapters append every QP to this file; empty = off
+  int qp_max_iterations = 500;       // working-set changes per solve
+  double qp_max_time = 5e-4;         // per solve [s]
+  int obstacle_capacity = 16;        // runtime obstacle slots
+  double tracking_tolerance = 0.25;  // max |q_ref - q_measured| before a tracking fault [rad]
+  TrackingPolicy tracking_policy = TrackingPolicy::kResync;
+  std::string dump_qp;  // adapters append every QP to this file; empty = off
 
   // The paper's configuration: a row for every pair (no influence distance), finite-difference
   // gradients, no broad phase, cold starts, no acceleration or braking terms.

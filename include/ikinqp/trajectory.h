@@ -57,6 +57,10 @@ class PoseTrajectory {
   // Holds `pose` with zero velocity and forgets every waypoint.
   void reset(const Eigen::Isometry3d& pose) noexcept;
 
+  // Holds `pose` with zero velocity, keeping the queue: the active segment starts again from the
+  // pose it is given at the next step, with its whole duration.
+  void restart(const Eigen::Isometry3d& pose) noexcept;
+
   // Queues (or, with replace, starts at once) a waypoint. Nothing changes on error.
   WaypointError push(const Waypoint& waypoint) noexcept;
 

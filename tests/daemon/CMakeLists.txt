@@ -8,7 +8,6 @@ endfunction()
 
 ikinqp_daemon_test(ring_test Threads::Threads)
 target_include_directories(daemon_ring_test PRIVATE ${PROJECT_SOURCE_DIR}/daemon)
-ikinqp_daemon_test(messages_test ikinqp_daemon_io)
 ikinqp_daemon_test(options_test ikinqp_daemon_io ikinqp_tools)
 ikinqp_daemon_test(sphere_waypoints_test ikinqp_tools)
 ikinqp_daemon_test(realtime_test ikinqp_daemon_io)
@@ -17,6 +16,7 @@ ikinqp_daemon_test(realtime_test ikinqp_daemon_io)
 if(TARGET ikinqp_daemon)
   add_executable(daemon_alloc_test alloc_test.cc)
   target_link_libraries(daemon_alloc_test PRIVATE ikinqp_daemon GTest::gtest_main ikinqp_warnings)
+  target_include_directories(daemon_alloc_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(daemon_alloc_test PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # GLib's slice allocator hands out memory in batches; plain malloc makes LCM's cost countable.
   gtest_discover_tests(daemon_alloc_test DISCOVERY_MODE PRE_TEST TEST_PREFIX daemon.

@@ -207,8 +207,17 @@ int reject(const ikinqp::config::Scenario& sc, const std::string& url) {
   if (!seen("WAYPOINT 101: non-finite")) return fail("no reason for the NaN waypoint");
   if (!seen("WAYPOINT 102: unknown arm 'no_such_arm'"))
     return fail("no reason for the unknown arm");
-  if (!seen("WAYPOINT: does not decode")) return fail("no reason for the truncated packet");
-  if (!seen("STATE: does not decode")) return fail("no reason for the wrong fingerprint");
+  if (!seen("WAYPOINT: truncated")) return fail("no reason for the truncated packet");
+  if (!seen("STATE: wrong fingerprint")) return fail("no reason for the wrong fingerprint");
+  // Counted by reason code, as the .lcm file numbers them.
+  const auto count = [&](int code) {
+    return w.status->refusals.at(static_cast<std::size_t>(code));
+  };
+  using S = ikinqp::status_t;
+  if (w.status->num_refusal_codes != S::NUM_REFUSAL_CODES || count(S::REFUSED_UNDECODABLE) < 2 ||
+      count(S::REFUSED_NON_FINITE) < 1 || count(S::REFUSED_UNKNOWN_ARM) < 1) {
+    return fail("STATUS.refusals does not count the rejections by reason");
+  }
   // The loop keeps running, and OK.
   const std::int64_t cycle_after = w.status->cycle;
   if (!spin(lcm, 20.0, [&] { return w.status->cycle > cycle_after + 500; })) {

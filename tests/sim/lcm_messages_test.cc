@@ -1,6 +1,10 @@
 // STATE/COMMAND/OBSTACLE conversions (the transport is covered by the process test).
 #include <gtest/gtest.h>
 
+#include <ikinqp/command_t.hpp>
+#include <ikinqp/obstacle_t.hpp>
+
+#include "ikinqp_protocol/decoder.h"
 #include "lcm_messages.h"
 #include "sim_test_util.h"
 
@@ -26,17 +30,30 @@ ikinqp::command_t hold_message(const config::Scenario& sc, std::int64_t cycle) {
   return c;
 }
 
+// The sim's path for a COMMAND: the protocol's check, then to_command.
+bool command_from(const ikinqp::command_t& msg, const protocol::Decoder& decoder,
+                  const Simulator& sim, Command& out) {
+  protocol::CommandInput in;
+  protocol::Rejection why;
+  if (!decoder.check_command(msg, in, why)) return false;
+  out = to_command(in, sim.arms());
+  return true;
+}
+
 TEST(Messages, CommandByArmNameAndStateBack) {
   const config::Scenario sc = scenario("scenario3_two_arms");
   Simulator sim(sc);
+  const protocol::Decoder decoder(protocol::arm_infos(sc));
   ikinqp::command_t msg = hold_message(sc, 42);
   std::swap(msg.arms[0], msg.arms[1]);  // order does not matter, names do
   Command c;
-  ASSERT_EQ(from_message(msg, sim.arms(), c), "");
-  EXPECT_EQ(c.arms[0].arm, 1);
+  ASSERT_TRUE(command_from(msg, decoder, sim, c));
+  EXPECT_EQ(c.arms[1].arm, 1);
+  EXPECT_EQ(c.arms[1].q, sc.arms[1].q_init);
   ASSERT_EQ(sim.apply(c), "");
   sim.step();
-  const ikinqp::state_t s = to_message(sim.state());
+  const ikinqp::state_t s = to_message(sim.state(), 77);
+  EXPECT_EQ(s.sender, 77);
   EXPECT_EQ(s.step, 1);
   EXPECT_EQ(s.command_cycle, 42);
   EXPECT_EQ(s.utime, 1000);
@@ -45,15 +62,48 @@ TEST(Messages, CommandByArmNameAndStateBack) {
   EXPECT_EQ(s.arms[1].dof, 7);
   EXPECT_FALSE(s.holding);
   msg.arms[0].name = "nobody";
-  EXPECT_NE(from_message(msg, sim.arms(), c), "");
+  EXPECT_FALSE(command_from(msg, decoder, sim, c));
   msg = hold_message(sc, 1);
   msg.arms[0].dof = 6;
-  EXPECT_NE(from_message(msg, sim.arms(), c), "");
+  EXPECT_FALSE(command_from(msg, decoder, sim, c));
+  msg = hold_message(sc, 1);
+  msg.arms[0].q_ref[0] = 100.0;  // beyond the joint limits: refused, not applied
+  EXPECT_FALSE(command_from(msg, decoder, sim, c));
+  msg = hold_message(sc, 1);
+  msg.arms[0].qd_ref[0] = 2.0;  // beyond the 1.3963 rad/s limit
+  EXPECT_FALSE(command_from(msg, decoder, sim, c));
+}
+
+// After a hold the reference moves to a far command at the URDF velocity limit, not at once.
+TEST(Messages, FarCommandIsFollowedWithinTheVelocityLimits) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  Simulator sim(sc);
+  const protocol::Decoder decoder(protocol::arm_infos(sc));
+  ikinqp::command_t msg = hold_message(sc, 1);
+  msg.arms[0].q_ref[0] = sc.arms[0].q_init[0] + 1.0;
+  Command c;
+  ASSERT_TRUE(command_from(msg, decoder, sim, c));
+  ASSERT_EQ(sim.apply(c), "");
+  double fastest = 0.0;
+  for (int i = 0; i < 3000; ++i) {
+    sim.step();
+    fastest = std::max(fastest, std::abs(sim.state().arms[0].qd[0]));
+  }
+  EXPECT_NEAR(sim.state().arms[0].q[0], msg.arms[0].q_ref[0], 0.01);
+  EXPECT_LE(fastest, 1.3963 * 1.05);  // computed torque follows the ramp, within 5 %
+  EXPECT_GT(fastest, 1.0);
 }
 
 TEST(Messages, ObstacleActions) {
   const config::Scenario sc = scenario("scenario1_floor");
   Simulator sim(sc);
+  const protocol::Decoder decoder(protocol::arm_infos(sc));
+  const auto apply = [&](const ikinqp::obstacle_t& m) {
+    protocol::ObstacleInput in;
+    protocol::Rejection why;
+    if (!decoder.check_obstacle(m, in, why)) return std::string(why.view());
+    return apply_obstacle(in, decoder.arms(), sim.obstacles());
+  };
   ikinqp::obstacle_t o{};
   o.id = 3;
   o.action = ikinqp::obstacle_t::ADD;
@@ -62,12 +112,12 @@ TEST(Messages, ObstacleActions) {
   o.position[0] = 1.5;
   o.size[0] = 0.1;
   o.size[1] = 0.2;
-  EXPECT_EQ(apply_obstacle(o, sim.obstacles()), "");
+  EXPECT_EQ(apply(o), "");
   EXPECT_EQ(sim.obstacles().active(), 1);
   o.shape = 9;
-  EXPECT_NE(apply_obstacle(o, sim.obstacles()), "");
+  EXPECT_NE(apply(o), "");
   o.action = ikinqp::obstacle_t::CLEAR;
-  EXPECT_EQ(apply_obstacle(o, sim.obstacles()), "");
+  EXPECT_EQ(apply(o), "");
   EXPECT_EQ(sim.obstacles().active(), 0);
 }
 

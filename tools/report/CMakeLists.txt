@@ -9,4 +9,4 @@ target_compile_definitions(ikinqp-report PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SO
 
 # The demo's driver: waits for the daemon, sends the waypoints, waits for N more cycles.
 add_executable(ikinqp-wait-cycles wait_cycles_main.cc)
-target_link_libraries(ikinqp-wait-cycles PRIVATE ikinqp_report ikinqp_lcmtypes ikinqp_warnings)
+target_link_libraries(ikinqp-wait-cycles PRIVATE ikinqp_report ikinqp_lcmtypes ikinqp_lcm_url ikinqp_warnings)

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "ikinqp_protocol/lcm_url.h"
+
 #include "run_command.h"
 
 namespace {
@@ -18,11 +20,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr const char* kUsage =
-    "usage: ikinqp-wait-cycles --lcm-url URL --cycles N [--timeout SECONDS]\n"
+    "usage: ikinqp-wait-cycles --lcm-url URL [--allow-remote] --cycles N [--timeout SECONDS]\n"
     "                          [--status-channel CHAN] -- COMMAND [ARGS...]\n";
 
 struct Options {
   std::string url;
+  bool allow_remote = false;  // a udpm URL with ttl >= 1 (ikinqp_protocol/lcm_url.h)
   std::string channel = "IKINQP_STATUS";
   long long cycles = 0;
   double timeout = 300.0;  // [s] wall clock, overall
@@ -35,6 +38,10 @@ std::optional<Options> parse(int argc, char** argv) {
   for (; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--") break;
+    if (a == "--allow-remote") {
+      o.allow_remote = true;
+      continue;
+    }
     if (i + 1 >= argc) return std::nullopt;
     if (a == "--lcm-url") {
       o.url = argv[++i];
@@ -63,6 +70,11 @@ struct Latest {
 };
 
 int run(const Options& o) {
+  const std::string bad_url = ikinqp::protocol::check_lcm_url(o.url, o.allow_remote);
+  if (!bad_url.empty()) {
+    std::fprintf(stderr, "ikinqp-wait-cycles: %s\n", bad_url.c_str());
+    return 2;
+  }
   lcm::LCM lcm(o.url);
   if (!lcm.good()) {
     std::fprintf(stderr, "ikinqp-wait-cycles: cannot open LCM at %s\n", o.url.c_str());

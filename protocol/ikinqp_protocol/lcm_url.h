@@ -1,0 +1,20 @@
+// The one rule for LCM URLs, applied by every executable: multicast stays on this host (ttl=0)
+// unless the scenario allows other hosts (lcm.allow_remote), and a URL says exactly what it does.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace ikinqp::protocol {
+
+inline constexpr int kMaxTtl = 255;  // IP multicast TTL range
+
+// Empty when `url` is allowed; otherwise one line saying what is wrong. Allowed: memq:// and
+// file:// (no network), and udpm://GROUP:PORT?ttl=N with exactly one ttl, N in decimal without
+// leading zeros, N = 0 unless allow_remote, then 0..255. Every query key at most once.
+std::string check_lcm_url(std::string_view url, bool allow_remote);
+
+// The TTL a checked udpm URL multicasts with; 0 for other providers.
+int lcm_url_ttl(std::string_view url) noexcept;
+
+}  // namespace ikinqp::protocol
