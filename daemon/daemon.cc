@@ -335,6 +335,7 @@ void Daemon::update() noexcept {
 void Daemon::note_obstacle_jumps() noexcept {
   const CollisionWorld& world = controller_->collision_world();
   const double d_buff = controller_->settings().d_buff;
+  int worst = -1;  // the deepest pair an obstacle update took below d_buff this cycle
   for (int k = 0; k < world.num_pairs(); ++k) {
     const PairState& p = world.pair(k);
     const double d = p.active ? p.distance : std::numeric_limits<double>::infinity();
@@ -342,11 +343,15 @@ void Daemon::note_obstacle_jumps() noexcept {
     const auto moved = [&](const BodyRef& b) {
       return b.kind == BodyKind::kObstacle && slot_moved_[static_cast<std::size_t>(b.index)];
     };
-    if (d < d_buff && !(last < d_buff) && (moved(p.body_a) || moved(p.body_b))) {
-      ++obstacle_jumps_;
-      pair_name(k, last_obstacle_jump_);
+    if (d < d_buff && !(last < d_buff) && (moved(p.body_a) || moved(p.body_b)) &&
+        (worst < 0 || d < world.pair(worst).distance)) {
+      worst = k;
     }
     last = d;
+  }
+  if (worst >= 0) {
+    ++obstacle_jumps_;
+    pair_name(worst, last_obstacle_jump_);
   }
   std::fill(slot_moved_.begin(), slot_moved_.end(), false);
 }

@@ -84,5 +84,101 @@ TEST(DaemonStatus, CarriesTheStatsOfEveryCycleTheControllerRan) {
   std::printf("%d cycles, %d of them ACCELERATION_RELAXED\n", ran, relaxed);
 }
 
+// One in-process daemon on memq:// fed STATE packets by hand.
+class Fed {
+ public:
+  explicit Fed(const std::string& name)
+      : sc_(config::load_scenario(std::string(IKINQP_SOURCE_DIR) + "/config/" + name + ".yaml")),
+        d_(sc_, options(sc_)),
+        state_(testing::resting_state(sc_.arms.front())) {
+    state_.sender = 11;
+  }
+  static Options options(const config::Scenario& sc) {
+    Options o;
+    o.config = sc.path;
+    o.lockstep = true;
+    o.lcm_url = "memq://";
+    return o;
+  }
+  template <typename Message>
+  void send(LcmIo::Channel channel, const Message& m) {
+    const auto b = encode(m);
+    d_.io().on_packet(channel, b.data(), static_cast<int>(b.size()));
+  }
+  // One STATE (the next step of the current stream), then read, update, write.
+  void cycle() {
+    ++state_.step;
+    state_.utime = 1000 * state_.step;
+    send(LcmIo::Channel::kState, state_);
+    d_.read();
+    d_.update();
+    d_.write();
+  }
+  config::Scenario sc_;
+  Daemon d_;
+  ikinqp::state_t state_;
+};
+
+TEST(DaemonStatus, NamesObstaclesByTheSenderIdAndFlagsAJumpIntoTheBuffer) {
+  Fed f("scenario1_floor");
+  const config::ArmConfig& arm = f.sc_.arms.front();
+  const ArmModel model = ArmModel::from_urdf(arm.urdf_xml, arm.root_link, arm.tip_link, arm.base);
+  ArmData data(model);
+  forward_kinematics(model, Eigen::Map<const Eigen::VectorXd>(arm.q_init.data(), model.dof()),
+                     data);
+  const Eigen::Vector3d tip = tip_pose(model, data).translation();
+  ikinqp::obstacle_t ob{};
+  ob.id = 42;
+  ob.action = ikinqp::obstacle_t::ADD;
+  ob.shape = ikinqp::obstacle_t::SPHERE;
+  ob.orientation[0] = 1.0;
+  ob.size[0] = 0.03;
+  ob.position[0] = tip.x() + 0.12, ob.position[1] = tip.y(), ob.position[2] = tip.z();
+  for (int c = 0; c < 5; ++c) f.cycle();
+  f.send(LcmIo::Channel::kObstacle, ob);
+  for (int c = 0; c < 5; ++c) f.cycle();
+  EXPECT_EQ(f.d_.status().obstacle_jumps, 0);
+  ob.action = ikinqp::obstacle_t::MOVE;
+  ob.position[0] = tip.x();  // onto the tip in one update
+  f.send(LcmIo::Channel::kObstacle, ob);
+  f.cycle();
+  EXPECT_EQ(f.d_.status().obstacle_jumps, 1);  // one update, however many pairs it took in
+  EXPECT_NE(f.d_.status().last_obstacle_jump.find("|obstacle/42"), std::string::npos)
+      << f.d_.status().last_obstacle_jump;
+  EXPECT_NE(f.d_.status().min_pair.find("|obstacle/42"), std::string::npos)
+      << f.d_.status().min_pair;
+  for (int c = 0; c < 5; ++c) f.cycle();  // staying inside is no new jump
+  EXPECT_EQ(f.d_.status().obstacle_jumps, 1);
+}
+
+TEST(DaemonStatus, ARestartedStateStreamResyncsAndASecondSenderIsRefused) {
+  Fed f("scenario1_floor");
+  for (int c = 0; c < 20; ++c) f.cycle();
+  const std::int64_t cycles = f.d_.status().cycle;
+  EXPECT_EQ(f.d_.status().state_sender, 11);
+
+  // A second publisher while the first is alive: refused with its reason, no cycle run.
+  ikinqp::state_t fake = f.state_;
+  fake.sender = 99;
+  fake.step = f.state_.step + 1;
+  for (double& q : fake.arms[0].q) q += 1.0;
+  f.send(LcmIo::Channel::kState, fake);
+  f.d_.read();
+  EXPECT_EQ(f.d_.status().cycle, cycles);
+  f.d_.update();
+  f.d_.write();
+  EXPECT_EQ(f.d_.status().refusals.at(ikinqp::status_t::REFUSED_OTHER_SENDER), 1);
+  EXPECT_NE(f.d_.status().last_rejection.find("sender 99"), std::string::npos);
+
+  // The followed stream restarts (step back to 0) 0.5 rad away: the first COMMAND starts there.
+  f.state_.step = -1;
+  f.state_.arms[0].q[1] += 0.5;
+  f.cycle();
+  EXPECT_EQ(f.d_.status().resyncs, 1);
+  for (std::size_t j = 0; j < f.state_.arms[0].q.size(); ++j) {
+    EXPECT_NEAR(f.d_.command().arms[0].q_ref[j], f.state_.arms[0].q[j], 1e-4) << j;
+  }
+}
+
 }  // namespace
 }  // namespace ikinqp::daemon
