@@ -1,164 +1,46 @@
 #include "ikinqp_common/scenario.h"
 
-#include <yaml-cpp/yaml.h>
+#include "ikinqp_protocol/lcm_url.h"
 
+#include <lcm/lcm.h>
+#include <sched.h>
+#include <unistd.h>
 #include <urdf_parser/urdf_parser.h>
+
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
-#include <fstream>
 #include <limits>
-#include <set>
-#include <sstream>
+
+#include "ikinqp_common/scenario_limits.h"
+#include "ikinqp_protocol/limits.h"
+#include "start_check.h"
+#include "yaml_reader.h"
 
 namespace ikinqp::config {
 namespace {
 
 namespace fs = std::filesystem;
+using limits::kWorkspaceBound;
 
-std::string read_text(const std::string& path, const std::string& where) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(where + ": cannot open file '" + path + "'");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+constexpr double kMaxFinite = std::numeric_limits<double>::max();
+const Range kFinite{.lo = -kMaxFinite, .hi = kMaxFinite};
+const Range kCoordinate{
+    .lo = -kWorkspaceBound, .hi = kWorkspaceBound, .unit = "m", .note = "the workspace bound"};
+const Range kSize{.lo = 0.0,
+                  .hi = kWorkspaceBound,
+                  .unit = "m",
+                  .lo_open = true,
+                  .note = "a size > 0 within the workspace bound"};
+const Range kAngle{.lo = -limits::kMaxAngle, .hi = limits::kMaxAngle, .unit = "rad"};
 
-// A YAML map being read: every key must be consumed, so finish() refuses unknown ones.
-class MapReader {
- public:
-  MapReader(const YAML::Node& node, std::string file, std::string path)
-      : node_(node), file_(std::move(file)), path_(std::move(path)) {
-    if (!node_.IsMap()) fail("expected a map");
-  }
-
-  [[noreturn]] void fail(const std::string& what) const {
-    throw ConfigError(file_ + ": " + (path_.empty() ? "<top>" : path_) + ": " + what);
-  }
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw ConfigError(file_ + ": " + child_path(key) + ": " + what);
-  }
-  std::string child_path(const std::string& key) const {
-    return path_.empty() ? key : path_ + "." + key;
-  }
-  const std::string& file() const { return file_; }
-
-  bool has(const std::string& key) const { return static_cast<bool>(node_[key]); }
-
-  YAML::Node take(const std::string& key) {
-    seen_.insert(key);
-    YAML::Node n = node_[key];
-    if (!n) fail(key, "missing required key");
-    return n;
-  }
-
-  MapReader map(const std::string& key) { return {take(key), file_, child_path(key)}; }
-
-  double number(const std::string& key) { return to_number(take(key), child_path(key)); }
-  double number(const std::string& key, double fallback) {
-    return has(key) ? number(key) : (seen_.insert(key), fallback);
-  }
-  double non_negative(const std::string& key, double fallback) {
-    const double v = number(key, fallback);
-    if (v < 0.0) fail(key, "expected a number >= 0, got " + std::to_string(v));
-    return v;
-  }
-  double positive(const std::string& key) {
-    const double v = number(key);
-    if (!(v > 0.0)) fail(key, "expected a number > 0, got " + std::to_string(v));
-    return v;
-  }
-  double positive(const std::string& key, double fallback) {
-    return has(key) ? positive(key) : (seen_.insert(key), fallback);
-  }
-  std::string text(const std::string& key) {
-    YAML::Node n = take(key);
-    if (!n.IsScalar()) fail(key, "expected a string");
-    return n.as<std::string>();
-  }
-  std::string text(const std::string& key, const std::string& fallback) {
-    return has(key) ? text(key) : (seen_.insert(key), fallback);
-  }
-  bool flag(const std::string& key, bool fallback) {
-    if (!has(key)) return seen_.insert(key), fallback;
-    YAML::Node n = take(key);
-    bool v = false;
-    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) {
-      fail(key, "expected true or false, got '" + scalar_text(n) + "'");
-    }
-    return v;
-  }
-  long integer(const std::string& key, long fallback) {
-    if (!has(key)) return seen_.insert(key), fallback;
-    const double v = number(key);
-    if (v != std::floor(v) || std::abs(v) > 1e15) fail(key, "expected an integer");
-    return static_cast<long>(v);
-  }
-  std::vector<double> numbers(const std::string& key) {
-    return to_numbers(take(key), child_path(key));
-  }
-  Eigen::Vector3d vec3(const std::string& key) {
-    const std::vector<double> v = numbers(key);
-    if (v.size() != 3) fail(key, "expected 3 numbers, got " + std::to_string(v.size()));
-    return {v[0], v[1], v[2]};
-  }
-  Eigen::Vector3d vec3(const std::string& key, const Eigen::Vector3d& fallback) {
-    return has(key) ? vec3(key) : (seen_.insert(key), fallback);
-  }
-  template <typename Enum>
-  Enum choice(const std::string& key, std::initializer_list<std::pair<const char*, Enum>> options,
-              Enum fallback) {
-    if (!has(key)) return seen_.insert(key), fallback;
-    const std::string v = text(key);
-    std::string names;
-    for (const auto& [name, value] : options) {
-      if (v == name) return value;
-      names += names.empty() ? name : std::string(", ") + name;
-    }
-    fail(key, "expected one of " + names + ", got '" + v + "'");
-  }
-
-  void finish() const {
-    for (const auto& kv : node_) {
-      const std::string key = kv.first.as<std::string>();
-      if (!seen_.count(key)) fail(key, "unknown key");
-    }
-  }
-
-  double to_number(const YAML::Node& n, const std::string& where) const {
-    double v = 0.0;
-    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v)) {
-      throw ConfigError(file_ + ": " + where + ": expected a number, got '" + scalar_text(n) + "'");
-    }
-    if (!std::isfinite(v)) throw ConfigError(file_ + ": " + where + ": expected a finite number");
-    return v;
-  }
-  std::vector<double> to_numbers(const YAML::Node& n, const std::string& where) const {
-    if (!n.IsSequence()) throw ConfigError(file_ + ": " + where + ": expected a list of numbers");
-    std::vector<double> out;
-    for (std::size_t i = 0; i < n.size(); ++i) {
-      out.push_back(to_number(n[i], where + "[" + std::to_string(i) + "]"));
-    }
-    return out;
-  }
-
- private:
-  static std::string scalar_text(const YAML::Node& n) {
-    return n.IsScalar() ? n.Scalar() : (n.IsSequence() ? "<list>" : "<map>");
-  }
-
-  YAML::Node node_;
-  std::string file_;
-  std::string path_;
-  std::set<std::string> seen_;
-};
-
-YAML::Node load_yaml(const std::string& path) {
-  if (!fs::is_regular_file(path)) throw ConfigError(path + ": no such file");
-  try {
-    return YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
+// A section that may be absent: then its defaults are read (and checked) from an empty map.
+MapReader section(MapReader& top, const std::string& key) {
+  if (top.has(key)) return top.map(key);
+  top.take_optional(key);
+  return {YAML::Node(YAML::NodeType::Map), top.file(), key};
 }
 
 std::string resolve(const std::string& base_file, const std::string& relative) {
@@ -176,12 +58,12 @@ Eigen::Quaterniond rpy_to_quaternion(const Eigen::Vector3d& rpy) {
 // {position: [x y z], rpy: [r p y]} or {position, quaternion: [w x y z]}
 Eigen::Isometry3d read_pose(MapReader r) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.translation() = r.vec3("position", Eigen::Vector3d::Zero());
+  pose.translation() = r.vec3("position", Eigen::Vector3d::Zero(), kCoordinate);
   if (r.has("rpy") && r.has("quaternion")) r.fail("give rpy or quaternion, not both");
   if (r.has("rpy")) {
-    pose.linear() = rpy_to_quaternion(r.vec3("rpy")).toRotationMatrix();
+    pose.linear() = rpy_to_quaternion(r.vec3("rpy", kAngle)).toRotationMatrix();
   } else if (r.has("quaternion")) {
-    const std::vector<double> q = r.numbers("quaternion");
+    const std::vector<double> q = r.numbers("quaternion", kFinite);
     if (q.size() != 4) r.fail("quaternion", "expected 4 numbers (w, x, y, z)");
     const Eigen::Quaterniond quat(q[0], q[1], q[2], q[3]);
     if (std::abs(quat.norm() - 1.0) > 1e-6) r.fail("quaternion", "expected a unit quaternion");
@@ -191,56 +73,75 @@ Eigen::Isometry3d read_pose(MapReader r) {
   return pose;
 }
 
-double positive_size(MapReader& r, const std::string& key) {
-  const double v = r.number(key);
-  if (!(v > 0.0)) r.fail(key, "expected a size > 0, got " + std::to_string(v));
-  return v;
+Eigen::Isometry3d optional_pose(MapReader& r) {
+  return r.has("pose") ? read_pose(r.map("pose")) : Eigen::Isometry3d::Identity();
 }
 
-Shape read_shape(MapReader r) {
+// The keys of one shape; the caller finishes `r` (an environment entry also has a name).
+Shape read_shape(MapReader& r) {
   const std::string type = r.text("type");
-  Shape s;
-  if (type == "sphere") {
-    s = Shape::sphere(r.vec3("center"), positive_size(r, "radius"));
-  } else if (type == "capsule") {
-    const Eigen::Vector3d from = r.vec3("from");
-    const Eigen::Vector3d to = r.vec3("to");
-    s = Shape::capsule(from, to, positive_size(r, "radius"));
-  } else if (type == "box") {
-    const Eigen::Isometry3d pose =
-        r.has("pose") ? read_pose(r.map("pose")) : Eigen::Isometry3d::Identity();
-    const Eigen::Vector3d half = r.vec3("half_extents");
-    if (!(half.minCoeff() > 0.0)) r.fail("half_extents", "expected sizes > 0");
-    s = Shape::box(pose, half);
-  } else if (type == "cylinder") {
-    const Eigen::Isometry3d pose =
-        r.has("pose") ? read_pose(r.map("pose")) : Eigen::Isometry3d::Identity();
-    const double radius = positive_size(r, "radius");
-    s = Shape::cylinder(pose, radius, positive_size(r, "half_length"));
-  } else if (type == "halfspace") {
-    const Eigen::Vector3d n = r.vec3("normal");
-    if (!(n.norm() > 1e-9)) r.fail("normal", "expected a non-zero normal");
-    s = Shape::half_space(n, r.number("offset", 0.0));
-  } else {
-    r.fail("type", "expected sphere, capsule, box, cylinder or halfspace, got '" + type + "'");
+  if (type == "sphere")
+    return Shape::sphere(r.vec3("center", kCoordinate), r.number("radius", kSize));
+  if (type == "capsule") {
+    const Eigen::Vector3d from = r.vec3("from", kCoordinate);
+    const Eigen::Vector3d to = r.vec3("to", kCoordinate);
+    return Shape::capsule(from, to, r.number("radius", kSize));
   }
-  r.finish();
-  return s;
+  if (type == "box") {
+    const Eigen::Isometry3d pose = optional_pose(r);
+    return Shape::box(pose, r.vec3("half_extents", kSize));
+  }
+  if (type == "cylinder") {
+    const Eigen::Isometry3d pose = optional_pose(r);
+    const double radius = r.number("radius", kSize);
+    return Shape::cylinder(pose, radius, r.number("half_length", kSize));
+  }
+  if (type == "halfspace") {
+    const Eigen::Vector3d n = r.vec3("normal", kFinite);
+    if (!(n.norm() > 1e-9 && std::isfinite(n.norm()))) {
+      r.fail("normal", "expected a non-zero normal of finite length");
+    }
+    const double offset = r.number("offset", 0.0, kFinite);
+    if (!kCoordinate.contains(offset / n.norm())) {
+      r.fail("offset", "expected the plane within " + kCoordinate.text() + " of the origin, got " +
+                           format_number(offset / n.norm()) + " m (offset / |normal|)");
+    }
+    return Shape::half_space(n, offset);
+  }
+  r.fail("type", "expected sphere, capsule, box, cylinder or halfspace, got '" + type + "'");
 }
 
 void check_link(const MapReader& r, const std::string& key, const std::string& link,
                 const std::vector<std::string>& links, const std::string& urdf) {
-  for (const auto& l : links) {
-    if (l == link) return;
-  }
+  if (std::find(links.begin(), links.end(), link) != links.end()) return;
   r.fail(key, "unknown link '" + link + "' (not in " + urdf + ")");
+}
+
+// exclude: [[link, link], ...]
+void read_excluded(MapReader& top, const std::vector<std::string>& links, RobotCollision& out) {
+  const YAML::Node ex = top.take("exclude");
+  if (!ex.IsSequence()) top.fail("exclude", "expected a list of [link, link] pairs");
+  for (std::size_t i = 0; i < ex.size(); ++i) {
+    const std::string key = "exclude[" + std::to_string(i) + "]";
+    const YAML::Node e = ex[i];
+    if (!e.IsSequence() || e.size() != 2 || !e[0].IsScalar() || !e[1].IsScalar()) {
+      top.fail(key, "expected a pair [link, link]");
+    }
+    check_link(top, key, e[0].Scalar(), links, "the URDF");
+    check_link(top, key, e[1].Scalar(), links, "the URDF");
+    out.excluded.emplace_back(e[0].Scalar(), e[1].Scalar());
+  }
 }
 
 }  // namespace
 
 std::vector<std::string> urdf_link_names(const std::string& urdf_xml, const std::string& path) {
+  const UrdfLogCapture log;  // urdfdom would print its own lines
   const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(urdf_xml);
-  if (!model) throw ConfigError(path + ": not a valid URDF document");
+  if (!model) {
+    throw ConfigError(path + ": not a valid URDF document" +
+                      (log.first_error().empty() ? "" : " (" + log.first_error() + ")"));
+  }
   std::vector<std::string> names;
   for (const auto& [name, link] : model->links_) names.push_back(name);
   return names;
@@ -251,31 +152,23 @@ RobotCollision load_collision(const std::string& path, const std::vector<std::st
   RobotCollision out;
   out.path = path;
   out.robot = top.text("robot");
-  const YAML::Node links_node = top.take("links");
-  if (!links_node.IsMap()) top.fail("links", "expected a map of link name to a list of shapes");
-  for (const auto& kv : links_node) {
-    const std::string link = kv.first.as<std::string>();
+  MapReader by_link = top.map("links");
+  for (const std::string& link : by_link.keys()) {
     const std::string key = "links." + link;
     check_link(top, key, link, links, "the URDF");
-    if (!kv.second.IsSequence()) top.fail(key, "expected a list of shapes");
-    for (std::size_t i = 0; i < kv.second.size(); ++i) {
-      out.shapes.push_back(
-          {link, read_shape(MapReader(kv.second[i], path, key + "[" + std::to_string(i) + "]"))});
+    const YAML::Node list = by_link.take(link);
+    if (!list.IsSequence()) top.fail(key, "expected a list of shapes");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      if (out.shapes.size() >= static_cast<std::size_t>(limits::kMaxArmShapes)) {
+        top.fail(key, "expected at most " + std::to_string(limits::kMaxArmShapes) +
+                          " shapes in the file");
+      }
+      MapReader r(list[i], path, key + "[" + std::to_string(i) + "]");
+      out.shapes.push_back({link, read_shape(r)});
+      r.finish();
     }
   }
-  if (top.has("exclude")) {
-    const YAML::Node ex = top.take("exclude");
-    if (!ex.IsSequence()) top.fail("exclude", "expected a list of [link, link] pairs");
-    for (std::size_t i = 0; i < ex.size(); ++i) {
-      const std::string key = "exclude[" + std::to_string(i) + "]";
-      if (!ex[i].IsSequence() || ex[i].size() != 2) top.fail(key, "expected a pair [link, link]");
-      const std::string a = ex[i][0].as<std::string>();
-      const std::string b = ex[i][1].as<std::string>();
-      check_link(top, key, a, links, "the URDF");
-      check_link(top, key, b, links, "the URDF");
-      out.excluded.emplace_back(a, b);
-    }
-  }
+  if (top.has("exclude")) read_excluded(top, links, out);
   top.finish();
   return out;
 }
@@ -287,153 +180,295 @@ int Scenario::arm_index(const std::string& arm_name) const noexcept {
   return -1;
 }
 
+std::string lcm_url(const Scenario& scenario, const std::string& override_url) {
+  if (override_url.empty()) return scenario.lcm.url;
+  const std::string why = protocol::check_lcm_url(override_url, scenario.lcm.allow_remote);
+  if (!why.empty()) throw ConfigError("--lcm-url: " + why);
+  return override_url;
+}
+
+namespace {
+
+ArmConfig read_arm(MapReader r, const Scenario& sc) {
+  ArmConfig arm;
+  arm.name = r.name("name", protocol::kMaxNameLength);
+  if (sc.arm_index(arm.name) >= 0) r.fail("name", "duplicate arm name '" + arm.name + "'");
+  arm.description_path = resolve(sc.path, r.text("description"));
+  arm.urdf_xml = read_text(arm.description_path, sc.path + ": " + r.child_path("description"));
+  std::vector<std::string> links;
+  try {
+    links = urdf_link_names(arm.urdf_xml, arm.description_path);
+  } catch (const ConfigError& e) {
+    r.fail("description", e.what());
+  }
+  arm.root_link = r.text("root_link", arm.root_link);
+  check_link(r, "root_link", arm.root_link, links, arm.description_path);
+  arm.tip_link = r.text("tip_link", arm.tip_link);
+  check_link(r, "tip_link", arm.tip_link, links, arm.description_path);
+  const std::string collision_path = resolve(sc.path, r.text("collision"));
+  if (!fs::is_regular_file(collision_path)) {
+    r.fail("collision", "no such file '" + collision_path + "'");
+  }
+  try {
+    arm.collision = load_collision(collision_path, links);
+  } catch (const ConfigError& e) {
+    r.fail("collision", e.what());  // its own file and key path, after the scenario's
+  }
+  if (r.has("base")) arm.base = read_pose(r.map("base"));
+  // Their lengths and the joint limits are checked against the URDF chain by check_arms.
+  arm.q_init = r.numbers("q_init", kFinite);
+  if (r.has("q_posture")) arm.q_posture = r.numbers("q_posture", kFinite);
+  r.finish();
+  return arm;
+}
+
+void read_arms(MapReader& top, Scenario& sc) {
+  const YAML::Node arms = top.take("arms");
+  if (!arms.IsSequence() || arms.size() < 1 ||
+      arms.size() > static_cast<std::size_t>(protocol::kMaxArms)) {
+    top.fail("arms",
+             "expected a list of 1 to " + std::to_string(protocol::kMaxArms) + " arms, got " +
+                 (arms.IsSequence() ? std::to_string(arms.size()) : "'" + node_text(arms) + "'"));
+  }
+  for (std::size_t i = 0; i < arms.size(); ++i) {
+    sc.arms.push_back(read_arm(MapReader(arms[i], sc.path, "arms[" + std::to_string(i) + "]"), sc));
+  }
+}
+
+void read_environment(MapReader& top, Scenario& sc) {
+  const YAML::Node env = top.take("environment");
+  if (!env.IsSequence() || env.size() > static_cast<std::size_t>(limits::kMaxEnvironmentShapes)) {
+    top.fail("environment", "expected a list of at most " +
+                                std::to_string(limits::kMaxEnvironmentShapes) + " shapes");
+  }
+  for (std::size_t i = 0; i < env.size(); ++i) {
+    MapReader r(env[i], sc.path, "environment[" + std::to_string(i) + "]");
+    const std::string name = r.name("name", protocol::kMaxNameLength);
+    for (const EnvironmentShape& e : sc.environment) {
+      if (e.name == name) r.fail("name", "duplicate environment name '" + name + "'");
+    }
+    sc.environment.push_back({name, read_shape(r)});
+    r.finish();
+  }
+}
+
+// Cost weights and gains; gains are error feedback per cycle, so gain < rate (gain dt < 1).
+void read_weights(MapReader& r, double rate, ControllerConfig& c) {
+  const Range weight{.lo = 0.0, .hi = limits::kMaxWeight};
+  const Range gain{.lo = 0.0, .hi = rate, .unit = "1/s", .hi_open = true, .note = "< rate"};
+  c.xi = r.number("xi", c.xi,
+                  {.lo = 0.0,
+                   .hi = rate,
+                   .unit = "1/s",
+                   .lo_open = true,
+                   .hi_open = true,
+                   .note = "xi < rate"});
+  c.twist_weight_position = r.number("twist_weight_position", c.twist_weight_position, weight);
+  c.twist_weight_orientation =
+      r.number("twist_weight_orientation", c.twist_weight_orientation, weight);
+  c.pose_gain_position = r.number("pose_gain_position", c.pose_gain_position, gain);
+  c.pose_gain_orientation = r.number("pose_gain_orientation", c.pose_gain_orientation, gain);
+  c.damping = r.number("damping", c.damping, weight);
+  c.smoothing = r.number("smoothing", c.smoothing, weight);
+  c.posture = r.number("posture", c.posture, weight);
+  if (!(c.damping + c.smoothing + c.posture > 0.0)) {
+    r.fail("damping", "damping + smoothing + posture must be > 0 (keeps H positive definite)");
+  }
+  c.posture_gain = r.number("posture_gain", c.posture_gain, gain);
+  c.slack_weight = r.number("slack_weight", c.slack_weight,
+                            {.lo = 0.0, .hi = limits::kMaxSlackWeight, .lo_open = true});
+}
+
+// dump_qp: a file (relative to the scenario) in an existing directory; empty = off.
+std::string read_dump_path(MapReader& r, const std::string& scenario_path, std::string path) {
+  path = r.text("dump_qp", path);
+  if (path.empty()) return path;
+  path = resolve(scenario_path, path);
+  const fs::path dir = fs::path(path).parent_path();
+  if (!fs::is_directory(dir) || fs::is_directory(path)) {
+    r.fail("dump_qp", "expected a file in an existing directory, got '" + path + "'");
+  }
+  return path;
+}
+
+void read_controller(MapReader r, const Scenario& sc, ControllerConfig& c) {
+  c.d_buff =
+      r.number("d_buff", c.d_buff, {.lo = 0.0, .hi = kWorkspaceBound, .unit = "m", .note = ">= 0"});
+  c.d_infl = r.number("d_infl", c.d_infl,
+                      {.lo = c.d_buff,
+                       .hi = kWorkspaceBound,
+                       .unit = "m",
+                       .lo_open = true,
+                       .note = "d_infl > d_buff"});
+  read_weights(r, sc.rate, c);
+  c.acceleration_limit =
+      r.number("acceleration_limit", c.acceleration_limit,
+               {.lo = 0.0, .hi = limits::kMaxAcceleration, .unit = "rad/s^2", .note = "0 = off"});
+  c.collision_deceleration =
+      r.number("collision_deceleration", c.collision_deceleration,
+               {.lo = 0.0, .hi = limits::kMaxAcceleration, .unit = "m/s^2", .note = "0 = off"});
+  c.finite_difference_step =
+      r.number("finite_difference_step", c.finite_difference_step,
+               {.lo = limits::kMinDifferenceStep, .hi = limits::kMaxDifferenceStep, .unit = "rad"});
+  c.gradient = r.choice("gradient",
+                        {{"analytic", GradientMode::kAnalytic},
+                         {"finite_difference", GradientMode::kFiniteDifference}},
+                        c.gradient);
+  c.broad_phase = r.flag("broad_phase", c.broad_phase);
+  c.warm_start = r.flag("warm_start", c.warm_start);
+  c.profile = r.choice("profile", {{"versine", Profile::kVersine}, {"quintic", Profile::kQuintic}},
+                       c.profile);
+  c.qp_max_iterations = static_cast<int>(
+      r.integer("qp_max_iterations", c.qp_max_iterations, 1, limits::kMaxQpIterations));
+  c.qp_max_time = r.number("qp_max_time", c.qp_max_time,
+                           {.lo = limits::kMinQpTime,
+                            .hi = 1.0 / sc.rate,
+                            .unit = "s",
+                            .note = "at most one control period"});
+  c.obstacle_capacity = static_cast<int>(
+      r.integer("obstacle_capacity", c.obstacle_capacity, 0, protocol::kMaxObstacleCapacity));
+  c.tracking_tolerance =
+      r.number("tracking_tolerance", c.tracking_tolerance,
+               {.lo = 0.0, .hi = limits::kMaxAngle, .unit = "rad", .lo_open = true});
+  c.tracking_policy = r.choice(
+      "tracking_policy", {{"resync", TrackingPolicy::kResync}, {"hold", TrackingPolicy::kHold}},
+      c.tracking_policy);
+  c.dump_qp = read_dump_path(r, sc.path, c.dump_qp);
+  r.finish();
+}
+
+// LCM subscribes by regular expression and caps channel names at LCM_MAX_CHANNEL_NAME_LENGTH.
+std::string read_channel(MapReader& ch, const std::string& key, const std::string& fallback) {
+  const std::string v = ch.text(key, fallback);
+  const bool plain = std::all_of(v.begin(), v.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '/';
+  });
+  if (v.empty() || v.size() > LCM_MAX_CHANNEL_NAME_LENGTH || !plain) {
+    ch.fail(key, "expected 1 to " + std::to_string(LCM_MAX_CHANNEL_NAME_LENGTH) +
+                     " of A-Z a-z 0-9 _ - / (LCM channels are regular expressions), got '" + v +
+                     "'");
+  }
+  return v;
+}
+
+void read_channels(MapReader ch, LcmConfig& l) {
+  const std::pair<const char*, std::string*> channels[] = {{"state", &l.state_channel},
+                                                           {"command", &l.command_channel},
+                                                           {"waypoint", &l.waypoint_channel},
+                                                           {"obstacle", &l.obstacle_channel},
+                                                           {"status", &l.status_channel}};
+  for (std::size_t i = 0; i < std::size(channels); ++i) {
+    *channels[i].second = read_channel(ch, channels[i].first, *channels[i].second);
+    for (std::size_t j = 0; j < i; ++j) {
+      if (*channels[j].second == *channels[i].second) {
+        ch.fail(channels[i].first, "the same channel as " + ch.child_path(channels[j].first));
+      }
+    }
+  }
+  ch.finish();
+}
+
+void read_lcm(MapReader r, LcmConfig& l) {
+  l.url = r.text("url", l.url);
+  l.allow_remote = r.flag("allow_remote", l.allow_remote);
+  const std::string bad_url = protocol::check_lcm_url(l.url, l.allow_remote);
+  if (!bad_url.empty()) r.fail("url", bad_url);
+  read_channels(section(r, "channels"), l);
+  r.finish();
+}
+
+// STATE and COMMAND timeouts: from two control periods to limits::kMaxTimeout.
+Range timeout_range(double rate) {
+  return {.lo = limits::kMinTimeoutPeriods / rate,
+          .hi = limits::kMaxTimeout,
+          .unit = "s",
+          .note = "two control periods to " + format_number(limits::kMaxTimeout) + " s"};
+}
+
+void read_daemon(MapReader r, double rate, DaemonConfig& d) {
+  d.state_timeout = r.number("state_timeout", d.state_timeout, timeout_range(rate));
+  d.sender_handover = r.number("sender_handover", d.sender_handover,
+                               {.lo = d.state_timeout,
+                                .hi = limits::kMaxSenderHandover,
+                                .unit = "s",
+                                .note = ">= state_timeout"});
+  d.lockstep = r.flag("lockstep", d.lockstep);
+  // What this system allows: SCHED_FIFO priorities, and the CPUs it has.
+  const int fifo_min = sched_get_priority_min(SCHED_FIFO);
+  const int fifo_max = sched_get_priority_max(SCHED_FIFO);
+  const std::string fifo = "0 = normal scheduling, or SCHED_FIFO " + std::to_string(fifo_min) +
+                           ".." + std::to_string(fifo_max);
+  d.sched_priority =
+      static_cast<int>(r.integer("sched_priority", d.sched_priority, 0, fifo_max, fifo));
+  if (d.sched_priority > 0 && d.sched_priority < fifo_min) {
+    r.fail("sched_priority", "expected " + fifo + ", got " + std::to_string(d.sched_priority));
+  }
+  const long cpus = sysconf(_SC_NPROCESSORS_CONF);
+  d.cpu = static_cast<int>(
+      r.integer("cpu", d.cpu, -1, cpus - 1, "-1 = no pinning; " + std::to_string(cpus) + " CPUs"));
+  d.lock_memory = r.flag("lock_memory", d.lock_memory);
+  r.finish();
+}
+
+void read_sim(MapReader r, double rate, SimConfig& s) {
+  s.physics_rate =
+      r.number("physics_rate", s.physics_rate,
+               {.lo = rate, .hi = limits::kMaxPhysicsRate, .unit = "Hz", .note = ">= rate"});
+  s.bandwidth = r.number("bandwidth", s.bandwidth,
+                         {.lo = 0.0,
+                          .hi = limits::kMaxBandwidthStep * s.physics_rate,
+                          .unit = "rad/s",
+                          .lo_open = true,
+                          .note = format_number(limits::kMaxBandwidthStep) + " x physics_rate"});
+  s.damping_ratio = r.number("damping_ratio", s.damping_ratio,
+                             {.lo = 0.0, .hi = limits::kMaxDampingRatio, .lo_open = true});
+  s.command_timeout = r.number("command_timeout", s.command_timeout, timeout_range(rate));
+  s.mass_scale = r.number("mass_scale", s.mass_scale,
+                          {.lo = limits::kMinMassScale, .hi = limits::kMaxMassScale});
+  s.joint_friction = r.number("joint_friction", s.joint_friction,
+                              {.lo = 0.0, .hi = limits::kMaxJointFriction, .unit = "N m"});
+  s.joint_damping = r.number("joint_damping", s.joint_damping,
+                             {.lo = 0.0, .hi = limits::kMaxJointDamping, .unit = "N m s/rad"});
+  r.finish();
+}
+
+void read_waypoints(MapReader r, double rate, WaypointConfig& w) {
+  w.centre = r.vec3("centre", w.centre, kCoordinate);
+  w.radius = r.number("radius", w.radius, kSize);
+  w.min_height = r.number("min_height", w.min_height,
+                          {.lo = -kWorkspaceBound,
+                           .hi = w.centre.z() + w.radius,
+                           .unit = "m",
+                           .note = "at most the sphere's top, centre z + radius"});
+  w.duration = r.number("duration", w.duration,
+                        {.lo = 1.0 / rate,
+                         .hi = limits::kMaxSegmentDuration,
+                         .unit = "s",
+                         .note = "at least one control period"});
+  w.seed = static_cast<std::uint64_t>(r.integer("seed", static_cast<long long>(w.seed), 0,
+                                                std::numeric_limits<std::int64_t>::max()));
+  r.finish();
+}
+
+}  // namespace
+
 Scenario load_scenario(const std::string& path) {
   MapReader top(load_yaml(path), path, "");
   Scenario sc;
   sc.path = path;
-  sc.name = top.text("name");
+  sc.name = top.name("name", protocol::kMaxNameLength);
   sc.description = top.text("description", "");
-  sc.rate = top.positive("rate", sc.rate);
-
-  const YAML::Node arms = top.take("arms");
-  if (!arms.IsSequence() || arms.size() == 0) top.fail("arms", "expected a non-empty list of arms");
-  for (std::size_t i = 0; i < arms.size(); ++i) {
-    MapReader r(arms[i], path, "arms[" + std::to_string(i) + "]");
-    ArmConfig arm;
-    arm.name = r.text("name");
-    if (arm.name.empty()) r.fail("name", "expected a non-empty name");
-    if (sc.arm_index(arm.name) >= 0) r.fail("name", "duplicate arm name '" + arm.name + "'");
-    arm.description_path = resolve(path, r.text("description"));
-    arm.urdf_xml = read_text(arm.description_path, path + ": " + r.child_path("description"));
-    const std::vector<std::string> links = urdf_link_names(arm.urdf_xml, arm.description_path);
-    arm.root_link = r.text("root_link", arm.root_link);
-    check_link(r, "root_link", arm.root_link, links, arm.description_path);
-    arm.tip_link = r.text("tip_link", arm.tip_link);
-    check_link(r, "tip_link", arm.tip_link, links, arm.description_path);
-    const std::string collision_path = resolve(path, r.text("collision"));
-    if (!fs::is_regular_file(collision_path)) {
-      r.fail("collision", "no such file '" + collision_path + "'");
-    }
-    arm.collision = load_collision(collision_path, links);
-    if (r.has("base")) arm.base = read_pose(r.map("base"));
-    arm.q_init = r.numbers("q_init");
-    if (r.has("q_posture")) arm.q_posture = r.numbers("q_posture");
-    r.finish();
-    sc.arms.push_back(std::move(arm));
-  }
-
-  if (top.has("environment")) {
-    const YAML::Node env = top.take("environment");
-    if (!env.IsSequence()) top.fail("environment", "expected a list of shapes");
-    for (std::size_t i = 0; i < env.size(); ++i) {
-      const std::string key = "environment[" + std::to_string(i) + "]";
-      if (!env[i].IsMap() || !env[i]["name"]) top.fail(key, "expected a shape with a name");
-      YAML::Node shape = YAML::Clone(env[i]);
-      const std::string name = shape["name"].as<std::string>();
-      shape.remove("name");
-      for (const auto& e : sc.environment) {
-        if (e.name == name) top.fail(key, "duplicate environment name '" + name + "'");
-      }
-      sc.environment.push_back({name, read_shape(MapReader(shape, path, key))});
-    }
-  }
-
-  if (top.has("controller")) {
-    MapReader r = top.map("controller");
-    ControllerConfig& c = sc.controller;
-    c.d_buff = r.non_negative("d_buff", c.d_buff);
-    c.d_infl = r.positive("d_infl", c.d_infl);
-    if (c.d_infl <= c.d_buff) r.fail("d_infl", "expected d_infl > d_buff");
-    c.xi = r.positive("xi", c.xi);
-    c.twist_weight_position = r.non_negative("twist_weight_position", c.twist_weight_position);
-    c.twist_weight_orientation =
-        r.non_negative("twist_weight_orientation", c.twist_weight_orientation);
-    c.pose_gain_position = r.non_negative("pose_gain_position", c.pose_gain_position);
-    c.pose_gain_orientation = r.non_negative("pose_gain_orientation", c.pose_gain_orientation);
-    c.damping = r.non_negative("damping", c.damping);
-    c.smoothing = r.non_negative("smoothing", c.smoothing);
-    c.posture = r.non_negative("posture", c.posture);
-    if (!(c.damping + c.smoothing + c.posture > 0.0)) {
-      r.fail("damping", "damping + smoothing + posture must be > 0 (keeps H positive definite)");
-    }
-    c.posture_gain = r.non_negative("posture_gain", c.posture_gain);
-    c.acceleration_limit = r.non_negative("acceleration_limit", c.acceleration_limit);
-    c.collision_deceleration = r.non_negative("collision_deceleration", c.collision_deceleration);
-    c.slack_weight = r.positive("slack_weight", c.slack_weight);
-    c.finite_difference_step = r.positive("finite_difference_step", c.finite_difference_step);
-    c.gradient = r.choice("gradient",
-                          {{"analytic", GradientMode::kAnalytic},
-                           {"finite_difference", GradientMode::kFiniteDifference}},
-                          c.gradient);
-    c.broad_phase = r.flag("broad_phase", c.broad_phase);
-    c.warm_start = r.flag("warm_start", c.warm_start);
-    c.profile = r.choice(
-        "profile", {{"versine", Profile::kVersine}, {"quintic", Profile::kQuintic}}, c.profile);
-    c.qp_max_iterations = static_cast<int>(r.integer("qp_max_iterations", c.qp_max_iterations));
-    if (c.qp_max_iterations < 1) r.fail("qp_max_iterations", "expected an integer >= 1");
-    c.qp_max_time = r.positive("qp_max_time", c.qp_max_time);
-    c.obstacle_capacity = static_cast<int>(r.integer("obstacle_capacity", c.obstacle_capacity));
-    if (c.obstacle_capacity < 0) r.fail("obstacle_capacity", "expected an integer >= 0");
-    c.dump_qp = r.text("dump_qp", c.dump_qp);
-    r.finish();
-  }
-  if (sc.controller.xi >= sc.rate) top.fail("controller.xi", "expected xi < rate (1/dt)");
-
-  if (top.has("lcm")) {
-    MapReader r = top.map("lcm");
-    LcmConfig& l = sc.lcm;
-    l.url = r.text("url", l.url);
-    if (l.url.rfind("udpm://", 0) == 0 && l.url.find("ttl=0") == std::string::npos) {
-      r.fail("url", "a udpm:// URL must carry ttl=0 (traffic stays on this host)");
-    }
-    if (r.has("channels")) {
-      MapReader ch = r.map("channels");
-      l.state_channel = ch.text("state", l.state_channel);
-      l.command_channel = ch.text("command", l.command_channel);
-      l.waypoint_channel = ch.text("waypoint", l.waypoint_channel);
-      l.obstacle_channel = ch.text("obstacle", l.obstacle_channel);
-      l.status_channel = ch.text("status", l.status_channel);
-      ch.finish();
-    }
-    r.finish();
-  }
-
-  if (top.has("daemon")) {
-    MapReader r = top.map("daemon");
-    DaemonConfig& d = sc.daemon;
-    d.state_timeout = r.positive("state_timeout", d.state_timeout);
-    d.lockstep = r.flag("lockstep", d.lockstep);
-    d.sched_priority = static_cast<int>(r.integer("sched_priority", d.sched_priority));
-    if (d.sched_priority < 0 || d.sched_priority > 99) r.fail("sched_priority", "expected 0..99");
-    d.cpu = static_cast<int>(r.integer("cpu", d.cpu));
-    d.lock_memory = r.flag("lock_memory", d.lock_memory);
-    r.finish();
-  }
-
-  if (top.has("sim")) {
-    MapReader r = top.map("sim");
-    SimConfig& s = sc.sim;
-    s.physics_rate = r.positive("physics_rate", s.physics_rate);
-    s.bandwidth = r.positive("bandwidth", s.bandwidth);
-    s.damping_ratio = r.positive("damping_ratio", s.damping_ratio);
-    s.command_timeout = r.positive("command_timeout", s.command_timeout);
-    s.mass_scale = r.positive("mass_scale", s.mass_scale);
-    s.joint_friction = r.non_negative("joint_friction", s.joint_friction);
-    s.joint_damping = r.non_negative("joint_damping", s.joint_damping);
-    r.finish();
-  }
-
-  if (top.has("waypoints")) {
-    MapReader r = top.map("waypoints");
-    WaypointConfig& w = sc.waypoints;
-    w.centre = r.vec3("centre", w.centre);
-    w.radius = r.positive("radius", w.radius);
-    w.min_height = r.number("min_height", w.min_height);
-    w.duration = r.positive("duration", w.duration);
-    w.seed = static_cast<std::uint64_t>(r.integer("seed", static_cast<long>(w.seed)));
-    r.finish();
-  }
+  sc.rate =
+      top.number("rate", sc.rate, {.lo = limits::kMinRate, .hi = limits::kMaxRate, .unit = "Hz"});
+  read_arms(top, sc);
+  if (top.has("environment")) read_environment(top, sc);
+  read_controller(section(top, "controller"), sc, sc.controller);
+  read_lcm(section(top, "lcm"), sc.lcm);
+  read_daemon(section(top, "daemon"), sc.rate, sc.daemon);
+  read_sim(section(top, "sim"), sc.rate, sc.sim);
+  read_waypoints(section(top, "waypoints"), sc.rate, sc.waypoints);
   top.finish();
+  check_arms(sc);
   return sc;
 }
 

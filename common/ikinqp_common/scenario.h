@@ -12,6 +12,7 @@
 
 #include "ikinqp/controller_settings.h"
 #include "ikinqp/shape.h"
+#include "ikinqp_common/scenario_limits.h"
 
 namespace ikinqp::config {
 
@@ -54,9 +55,11 @@ struct EnvironmentShape {
 using ControllerConfig = ikinqp::ControllerSettings;
 using ikinqp::GradientMode;
 using ikinqp::Profile;
+using ikinqp::TrackingPolicy;
 
 struct LcmConfig {
   std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  bool allow_remote = false;  // allow ttl >= 1 (other hosts); see ikinqp_protocol/lcm_url.h
   std::string state_channel = "IKINQP_STATE";
   std::string command_channel = "IKINQP_COMMAND";
   std::string waypoint_channel = "IKINQP_WAYPOINT";
@@ -65,11 +68,13 @@ struct LcmConfig {
 };
 
 struct DaemonConfig {
-  double state_timeout = 0.05;  // STATE older than this: hold the reference [s]
-  bool lockstep = false;        // one cycle per STATE instead of the clock
-  int sched_priority = 0;       // SCHED_FIFO priority; 0 = normal scheduling
-  int cpu = -1;                 // pin to this CPU; -1 = no pinning
-  bool lock_memory = false;     // mlockall
+  double state_timeout = 0.05;   // STATE older than this: hold the reference [s]
+  double sender_handover = 1.0;  // a new STATE sender is followed after the old one has been
+                                 // silent this long [s] (a restart); >= state_timeout
+  bool lockstep = false;         // one cycle per STATE instead of the clock
+  int sched_priority = 0;        // SCHED_FIFO priority; 0 = normal scheduling
+  int cpu = -1;                  // pin to this CPU; -1 = no pinning
+  bool lock_memory = false;      // mlockall
 };
 
 struct SimConfig {
@@ -85,8 +90,8 @@ struct SimConfig {
 struct WaypointConfig {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // sphere centre, world frame [m]
   double radius = 0.9;                               // [m]
-  double min_height = -1e9;  // waypoints below this world z are not drawn [m]
-  double duration = 15.0;    // segment duration [s]
+  double min_height = -limits::kWorkspaceBound;  // waypoints below this world z are not drawn [m]
+  double duration = 15.0;                        // segment duration [s]
   std::uint64_t seed = 1;
 };
 
@@ -106,10 +111,17 @@ struct Scenario {
   int arm_index(const std::string& name) const noexcept;  // -1 when unknown
 };
 
-// Reads and validates a scenario; relative paths inside are relative to the file. Throws
-// ConfigError on unknown keys, missing files, wrong types, non-finite numbers, negative sizes,
-// duplicate arm names and unknown links.
+// Reads and validates a scenario; relative paths inside (dump_qp too) are relative to the file.
+// Throws ConfigError, one line "FILE: KEY.PATH: what was expected", on unknown, duplicate or
+// missing keys, missing or oversized files, wrong types, non-finite numbers, values out of their
+// range (scenario_limits.h, ikinqp_protocol/limits.h, this system's CPUs and SCHED_FIFO
+// priorities), duplicate names, unknown links, joint counts that differ from the URDF chain, and a
+// start (q_init) outside the joint limits or with a pair closer than controller.d_buff.
 Scenario load_scenario(const std::string& path);
+
+// The LCM URL an executable uses: `override_url` (its --lcm-url) when given, else the scenario's;
+// checked by the one URL rule (ikinqp_protocol/lcm_url.h). Throws ConfigError saying why.
+std::string lcm_url(const Scenario& scenario, const std::string& override_url);
 
 // Reads a robot collision file; `links` are the URDF's link names (for validation).
 RobotCollision load_collision(const std::string& path, const std::vector<std::string>& links);

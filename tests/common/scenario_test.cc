@@ -1,6 +1,7 @@
 #include "ikinqp_common/scenario.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -116,7 +117,8 @@ TEST_F(BadScenario, MissingFile) {
 }
 
 TEST_F(BadScenario, WrongType) {
-  expect_refused(variant("  xi: 100", "  xi: fast"), {"controller.xi", "expected a number", "fast"});
+  expect_refused(variant("  xi: 100", "  xi: fast"),
+                 {"controller.xi", "expected a number", "fast"});
   expect_refused(variant("  radius: 0.9", "  radius: [0.9]"),
                  {"waypoints.radius", "expected a number"});
   expect_refused(variant("  profile: quintic", "  profile: cubic"),
@@ -159,7 +161,101 @@ TEST_F(BadScenario, UnknownLink) {
 }
 
 TEST_F(BadScenario, UnsafeLcmUrl) {
-  expect_refused(variant("?ttl=0", "?ttl=1"), {"lcm.url", "ttl=0"});
+  expect_refused(variant("?ttl=0", "?ttl=1"), {"lcm.url", "ttl=1", "allow_remote"});
+}
+
+TEST_F(BadScenario, DuplicateKey) {
+  expect_refused(variant("rate: 1000", "rate: 1000\nrate: 1e9"), {"rate", "duplicate key"});
+}
+
+TEST_F(BadScenario, JointCountIsTheUrdfChains) {
+  const std::string q = "q_init: [0.0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599, 1.5708]";
+  expect_refused(variant(q, "q_init: [0.0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599]"),
+                 {"arms[0].q_init", "expected 7 values", "base_link..EndEffector_Link", "got 6"});
+  expect_refused(variant(q, q + "\n    q_posture: [0, 0]"), {"arms[0].q_posture", "got 2"});
+  expect_refused(variant(q, q + "\n    tip_link: base_link"),
+                 {"arms[0].tip_link", "1 to 16 moving joints", "got 0"});
+}
+
+TEST_F(BadScenario, StartWithinTheJointLimits) {
+  expect_refused(variant("q_init: [0.0, 0.2618,", "q_init: [0.0, 2.6,"),
+                 {"arms[0].q_init[1]", "joint 'Actuator2' at 2.6 rad", "[-2.41, 2.41] rad"});
+  // Continuous joints have no URDF limit: the loader's bound keeps q where dt steps still count.
+  expect_refused(variant("0.9599, 1.5708]", "0.9599, 1e6]"),
+                 {"arms[0].q_init[6]", "'Actuator7'", "continuous"});
+}
+
+TEST_F(BadScenario, StartPairsKeepDBuff) {
+  expect_refused(variant("offset: 0}",
+                         "offset: 0}\n  - {name: ball, type: sphere, center: [0.3, "
+                         "0, 0.6], radius: 0.1}"),
+                 {"arms[0].q_init", "pair 'arm/ForeArm_Link|world/ball'", "m apart",
+                  "below controller.d_buff = 0.02 m"});
+  // The closest candidate pair of the shipped start is 0.072 m apart.
+  expect_refused(variant("  d_buff: 0.02", "  d_buff: 0.08"),
+                 {"pair 'arm/HalfArm1_Link|arm/SphericalWrist1_Link' is 0.07"});
+}
+
+TEST_F(BadScenario, ParentChildAndExcludedPairsAreNotStartPairs) {
+  // Neighbouring capsules meet at their joint and ForeArm/SphericalWrist2 (excluded) are always
+  // within d_buff of each other: only the controller's candidate pairs count.
+  EXPECT_NO_THROW(load_scenario(variant("  d_buff: 0.02", "  d_buff: 0.07")));
+}
+
+TEST_F(BadScenario, IntegersAreCheckedBeforeAnyCast) {
+  expect_refused(
+      variant("  profile: quintic", "  profile: quintic\n  obstacle_capacity: 4294967312"),
+      {"controller.obstacle_capacity", "[0, 1024]", "4294967312"});
+  expect_refused(variant("rate: 1000", "rate: 1000\ndaemon: {sched_priority: 4294967346}"),
+                 {"daemon.sched_priority", "SCHED_FIFO", "4294967346"});
+  expect_refused(variant("  seed: 1", "  seed: -1"), {"waypoints.seed", "[0, "});
+  expect_refused(variant("  profile: quintic", "  profile: quintic\n  qp_max_iterations: 1.5"),
+                 {"controller.qp_max_iterations", "expected an integer", "'1.5'"});
+}
+
+TEST_F(BadScenario, RangesOfTheMachine) {
+  expect_refused(variant("rate: 1000", "rate: 1e9"), {"rate", "[10, 10000] Hz"});
+  expect_refused(variant("physics_rate: 1000", "physics_rate: 1e9"),
+                 {"sim.physics_rate", "[1000, 20000] Hz", ">= rate"});
+  expect_refused(variant("physics_rate: 1000", "physics_rate: 500"), {"sim.physics_rate"});
+  const std::string cpus = std::to_string(sysconf(_SC_NPROCESSORS_CONF));
+  expect_refused(variant("rate: 1000", "rate: 1000\ndaemon: {cpu: " + cpus + "}"),
+                 {"daemon.cpu", cpus + " CPUs"});
+}
+
+TEST_F(BadScenario, SizesWithinTheWorkspace) {
+  expect_refused(variant("offset: 0}", "offset: 1e308}"), {"environment[0].offset", "100"});
+  expect_refused(variant("offset: 0}",
+                         "offset: 0}\n  - {name: b, type: sphere, center: [0, 0, "
+                         "50], radius: 1e308}"),
+                 {"environment[1].radius", "(0, 100] m"});
+}
+
+TEST_F(BadScenario, AtMostTheProtocolsArms) {
+  const std::string arm = base_.substr(base_.find("  - name: arm"),
+                                       base_.find("environment:") - base_.find("  - name: arm"));
+  std::string arms;
+  for (int i = 0; i < 9; ++i) arms += arm;
+  expect_refused(variant("environment:", arms + "environment:"), {"arms", "1 to 8 arms, got 10"});
+}
+
+TEST_F(BadScenario, ChannelsAreDistinctLcmNames) {
+  expect_refused(variant("ttl=0\"", "ttl=0\"\n  channels: {state: X, command: X}"),
+                 {"lcm.channels.command", "the same channel as lcm.channels.state"});
+  expect_refused(variant("ttl=0\"", "ttl=0\"\n  channels: {status: \"S.*\"}"),
+                 {"lcm.channels.status", "'S.*'"});
+}
+
+TEST_F(BadScenario, NotAUrdfIsOneLine) {
+  try {
+    load_scenario(variant("gen3/gen3.urdf", "gen3/gen3_collision.yaml"));
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("arms[0].description"), std::string::npos) << what;
+    EXPECT_NE(what.find("not a valid URDF"), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
 }
 
 }  // namespace
