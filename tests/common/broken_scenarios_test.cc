@@ -19,6 +19,9 @@
 #include <string>
 #include <vector>
 
+#include "ikinqp_common/scenario_limits.h"
+#include "ikinqp_protocol/limits.h"
+
 namespace ikinqp::config {
 namespace {
 
@@ -171,7 +174,7 @@ std::vector<std::string> bad_values(Kind kind) {
     case Kind::kText:
       return {"[a]", "{a: b}"};
     case Kind::kName:
-      return {"[a]", "{a: b}", "''", std::string(200, 'n')};
+      return {"[a]", "{a: b}", "''", std::string(protocol::kMaxNameLength + 1, 'n')};
     case Kind::kChoice:
       return {"bogus", "[a]", "1"};
     case Kind::kVec3:
@@ -213,6 +216,9 @@ std::vector<Edit> shape(const char* s) {
   return {{File::kScenario, "environment[1]", s}};
 }
 
+// Every key of the format. Out-of-range values lie just past the loader's bounds
+// (scenario_limits.h: 100 m workspace, 10 kHz control, 20 kHz physics, 1 s timeouts, ...) or the
+// bounds from other keys of the shipped file (rate 1000 Hz, d_buff 0.02 m, sphere top 0.9 m).
 const std::vector<Key> kKeys = {
     {"name", Kind::kName, true},
     {"description", Kind::kText},
@@ -288,7 +294,10 @@ const std::vector<Key> kKeys = {
     {"controller.profile", Kind::kChoice},
     {"controller.qp_max_iterations", Kind::kInteger, false, {"0", "-1", "1000001", "4294967297"}},
     {"controller.qp_max_time", Kind::kNumber, false, {"0", "0.0011"}},
-    {"controller.obstacle_capacity", Kind::kInteger, false, {"-1", "1025", "4294967312"}},
+    {"controller.obstacle_capacity",
+     Kind::kInteger,
+     false,
+     {"-1", std::to_string(protocol::kMaxObstacleCapacity + 1), "4294967312"}},
     {"controller.tracking_tolerance", Kind::kNumber, false, {"0", "7"}},
     {"controller.tracking_policy", Kind::kChoice},
     {"controller.dump_qp", Kind::kText, false, {"/nonexistent/qp.txt", "."}},
@@ -358,135 +367,102 @@ std::vector<Case> key_cases(const Key& k) {
   return cases;
 }
 
-// Refusals that name another key than the edited one, or say more than the key.
-std::vector<Case> special_cases() {
-  const std::string q = "[0.0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599, 1.5708]";
-  std::string arms = "[", spheres = "[";
-  for (int i = 0; i < 9; ++i) {
+const char* kHome = "[0.0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599, 1.5708]";
+
+// One more than the protocol allows, 1 m apart.
+std::string too_many_arms() {
+  std::string arms = "[";
+  for (int i = 0; i <= protocol::kMaxArms; ++i) {
     arms += std::string(i ? ", " : "") + "{name: a" + std::to_string(i) +
-            ", description: gen3/gen3.urdf, collision: gen3/gen3_collision.yaml, base: "
-            "{position: [" +
-            std::to_string(i) + ", 0, 0]}, q_init: " + q + "}";
+            ", description: gen3/gen3.urdf, collision: gen3/gen3_collision.yaml, base: " +
+            "{position: [" + std::to_string(i) + ", 0, 0]}, q_init: " + kHome + "}";
   }
-  for (int i = 0; i < 65; ++i) {
+  return arms + "]";
+}
+
+// One more than the loader allows, far from the arms.
+std::string too_many_shapes() {
+  std::string spheres = "[";
+  for (int i = 0; i <= limits::kMaxEnvironmentShapes; ++i) {
     spheres += std::string(i ? ", " : "") + "{name: s" + std::to_string(i) +
                ", type: sphere, center: [5, 0, " + std::to_string(i) + "], radius: 0.1}";
   }
-  auto edit = [](const std::string& path, const std::string& v) {
-    return Edit{File::kScenario, path, v};
-  };
-  const File s = File::kScenario;
-  return {
-      {"9 arms", {edit("arms", arms + "]")}, s, "arms", "1 to 8 arms"},
-      {"65 shapes", {edit("environment", spheres + "]")}, s, "environment", "at most 64"},
-      {"q_init of 6",
-       {edit("arms[0].q_init", "[0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599]")},
-       s,
-       "arms[0].q_init",
-       "expected 7 values"},
-      {"q_init beyond a limit",
-       {edit("arms[0].q_init[1]", "2.6")},
-       s,
-       "arms[0].q_init[1]",
-       "'Actuator2' at 2.6 rad is outside its limits [-2.41, 2.41]"},
-      {"arms overlap",
-       {edit("arms[1].base.position", "[0, 0.1, 0]")},
-       s,
-       "arms[0].q_init",
-       "pair 'left/Shoulder_Link|right/Shoulder_Link' is -0.02"},
-      {"ball on the forearm",
-       {edit("environment[1]", "{name: ball, type: sphere, center: [0.3, 0.2, 0.6], radius: 0.1}")},
-       s,
-       "arms[0].q_init",
-       "pair 'left/ForeArm_Link|world/ball'"},
-      {"d_buff beyond the start clearance",
-       {edit("controller.d_buff", "0.1")},
-       s,
-       "arms[0].q_init",
-       "below controller.d_buff = 0.1 m"},
-      {"duplicate arm", {edit("arms[1].name", "left")}, s, "arms[1].name", "duplicate"},
-      {"duplicate shape",
-       {edit("environment[1]", "{name: beam, type: sphere, center: [5, 0, 0], radius: 1}")},
-       s,
-       "environment[1].name",
-       "duplicate"},
-      {"reversed chain",
-       {edit("arms[0].root_link", "EndEffector_Link"), edit("arms[0].tip_link", "base_link")},
-       s,
-       "arms[0].tip_link",
-       "no chain"},
-      {"rpy and quaternion",
-       {edit("arms[0].base.quaternion", "[1, 0, 0, 0]")},
-       s,
-       "arms[0].base",
-       "not both"},
-      {"quaternion of 3",
-       {edit("arms[0].base", "{quaternion: [1, 0, 0]}")},
-       s,
-       "arms[0].base.quaternion",
-       "4 numbers"},
-      {"quaternion not unit",
-       {edit("arms[0].base", "{quaternion: [2, 0, 0, 0]}")},
-       s,
-       "arms[0].base.quaternion",
-       "unit"},
-      {"quaternion NaN",
-       {edit("arms[0].base", "{quaternion: [.nan, 0, 0, 0]}")},
-       s,
-       "arms[0].base.quaternion[0]",
-       "finite"},
-      {"d_buff above d_infl",
-       {edit("controller.d_buff", "0.2")},
-       s,
-       "controller.d_infl",
-       "d_infl > d_buff"},
-      {"no H weight",
-       {edit("controller.damping", "0"), edit("controller.smoothing", "0"),
-        edit("controller.posture", "0")},
-       s,
-       "controller.damping",
-       "positive definite"},
-      {"xi above a slow rate", {edit("rate", "50")}, s, "controller.xi", "xi < rate"},
-      {"default qp_max_time above a fast period",
-       {edit("rate", "5000"), edit("sim.physics_rate", "5000")},
-       s,
-       "controller.qp_max_time",
-       "(default)"},
-      {"physics below a fast rate", {edit("rate", "2000")}, s, "sim.physics_rate", ">= rate"},
-      {"handover below its timeout",
-       {edit("daemon", "{state_timeout: 0.5, sender_handover: 0.2}")},
-       s,
-       "daemon.sender_handover",
-       ">= state_timeout"},
-      {"unknown key", {edit("bogus", "1")}, s, "bogus", "unknown key"},
-      {"unknown controller key",
-       {edit("controller.d_bufff", "1")},
-       s,
-       "controller.d_bufff",
-       "unknown key"},
-      {"unknown arm key", {edit("arms[0].speed", "1")}, s, "arms[0].speed", "unknown key"},
-      {"unknown shape key",
-       {edit("environment[0].radius", "1")},
-       s,
-       "environment[0].radius",
-       "unknown key"},
-      {"unknown collision key",
-       {Edit{File::kCollision, "bogus", "1"}},
-       File::kCollision,
-       "bogus",
-       "unknown key"},
-      {"unknown collision link",
-       {Edit{File::kCollision, "links.Nope", "[]"}},
-       File::kCollision,
-       "links.Nope",
-       "unknown link"},
-      {"collision shapes not a list",
-       {Edit{File::kCollision, "links.Shoulder_Link", "{a: 1}"}},
-       File::kCollision,
-       "links.Shoulder_Link",
-       "list of shapes"},
-  };
+  return spheres + "]";
 }
+
+Edit edit(const std::string& path, const std::string& value) {
+  return {File::kScenario, path, value};
+}
+
+Case row(std::string what, std::vector<Edit> edits, std::string key, std::string also,
+         File file = File::kScenario) {
+  return {std::move(what), std::move(edits), file, std::move(key), std::move(also)};
+}
+
+Edit collision_edit(const std::string& path, const std::string& value) {
+  return {File::kCollision, path, value};
+}
+
+// Refusals that name another key than the edited one, or that must say more than the key.
+const std::vector<Case> kSpecialCases = {
+    row("too many arms", {edit("arms", too_many_arms())}, "arms",
+        "1 to " + std::to_string(protocol::kMaxArms) + " arms"),
+    row("too many shapes", {edit("environment", too_many_shapes())}, "environment",
+        "at most " + std::to_string(limits::kMaxEnvironmentShapes)),
+    row("q_init of 6", {edit("arms[0].q_init", "[0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599]")},
+        "arms[0].q_init", "expected 7 values"),
+    row("q_init beyond a limit", {edit("arms[0].q_init[1]", "2.6")}, "arms[0].q_init[1]",
+        "'Actuator2' at 2.6 rad is outside its limits [-2.41, 2.41]"),
+    row("arms overlap", {edit("arms[1].base.position", "[0, 0.1, 0]")}, "arms[0].q_init",
+        "pair 'left/Shoulder_Link|right/Shoulder_Link' is -0.02"),
+    row("ball on the forearm",
+        {edit("environment[1]",
+              "{name: ball, type: sphere, center: [0.3, 0.2, 0.6], radius: 0.1}")},
+        "arms[0].q_init", "pair 'left/ForeArm_Link|world/ball'"),
+    row("d_buff beyond the start clearance", {edit("controller.d_buff", "0.1")}, "arms[0].q_init",
+        "below controller.d_buff = 0.1 m"),
+    row("duplicate arm", {edit("arms[1].name", "left")}, "arms[1].name", "duplicate"),
+    row("duplicate shape",
+        {edit("environment[1]", "{name: beam, type: sphere, center: [5, 0, 0], radius: 1}")},
+        "environment[1].name", "duplicate"),
+    row("reversed chain",
+        {edit("arms[0].root_link", "EndEffector_Link"), edit("arms[0].tip_link", "base_link")},
+        "arms[0].tip_link", "no chain"),
+    row("rpy and quaternion", {edit("arms[0].base.quaternion", "[1, 0, 0, 0]")}, "arms[0].base",
+        "not both"),
+    row("quaternion of 3", {edit("arms[0].base", "{quaternion: [1, 0, 0]}")},
+        "arms[0].base.quaternion", "4 numbers"),
+    row("quaternion not unit", {edit("arms[0].base", "{quaternion: [2, 0, 0, 0]}")},
+        "arms[0].base.quaternion", "unit"),
+    row("quaternion NaN", {edit("arms[0].base", "{quaternion: [.nan, 0, 0, 0]}")},
+        "arms[0].base.quaternion[0]", "finite"),
+    row("d_buff above d_infl", {edit("controller.d_buff", "0.2")}, "controller.d_infl",
+        "d_infl > d_buff"),
+    row("no H weight",
+        {edit("controller.damping", "0"), edit("controller.smoothing", "0"),
+         edit("controller.posture", "0")},
+        "controller.damping", "positive definite"),
+    row("xi above a slow rate", {edit("rate", "50")}, "controller.xi", "xi < rate"),
+    row("default qp_max_time above a fast period",
+        {edit("rate", "5000"), edit("sim.physics_rate", "5000")}, "controller.qp_max_time",
+        "(default)"),
+    row("physics below a fast rate", {edit("rate", "2000")}, "sim.physics_rate", ">= rate"),
+    row("handover below its timeout",
+        {edit("daemon", "{state_timeout: 0.5, sender_handover: 0.2}")}, "daemon.sender_handover",
+        ">= state_timeout"),
+    row("unknown key", {edit("bogus", "1")}, "bogus", "unknown key"),
+    row("unknown controller key", {edit("controller.d_bufff", "1")}, "controller.d_bufff",
+        "unknown key"),
+    row("unknown arm key", {edit("arms[0].speed", "1")}, "arms[0].speed", "unknown key"),
+    row("unknown shape key", {edit("environment[0].radius", "1")}, "environment[0].radius",
+        "unknown key"),
+    row("unknown collision key", {collision_edit("bogus", "1")}, "bogus", "unknown key",
+        File::kCollision),
+    row("unknown collision link", {collision_edit("links.Nope", "[]")}, "links.Nope",
+        "unknown link", File::kCollision),
+    row("collision shapes not a list", {collision_edit("links.Shoulder_Link", "{a: 1}")},
+        "links.Shoulder_Link", "list of shapes", File::kCollision),
+};
 
 // ---------------------------------------------------------------------------------------------
 // The test: one instance per key (its bad values) and one for the special cases.
@@ -508,7 +484,7 @@ std::vector<Group> groups() {
     for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
     out.push_back({name, key_cases(k)});
   }
-  out.push_back({"special", special_cases()});
+  out.push_back({"special", kSpecialCases});
   return out;
 }
 
@@ -564,7 +540,8 @@ TEST_P(BrokenScenario, BothExecutablesRefuseWithOneLine) {
       EXPECT_TRUE(r.out.empty()) << "stdout: " << r.out;
       EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "stderr: " << r.err;
       EXPECT_TRUE(!r.err.empty() && r.err.back() == '\n') << "stderr: " << r.err;
-      for (const std::string& part : {path(c.file) + ": ", c.key, c.also}) {
+      // "FILE: KEY.PATH" as one piece: the key path names the key of that file.
+      for (const std::string& part : {path(c.file) + ": " + c.key, c.also}) {
         EXPECT_NE(r.err.find(part), std::string::npos)
             << "'" << r.err << "' lacks '" << part << "'";
       }
