@@ -1,72 +1,66 @@
 // ikinqp-obstacles: add, move, remove, attach, detach or clear runtime obstacles; or sweep a
 // sphere through the workspace.
 #include <signal.h>
-#include <time.h>
 #include <lcm/lcm-cpp.hpp>
 
 #include <atomic>
-#include <cmath>
 #include <cstdio>
 
 #include "ikinqp_common/scenario.h"
+#include "state_clock.h"
+#include "sweep_plan.h"
 #include "tool_options.h"
 
 namespace {
+
+using ikinqp::obstacle_t;
+using ikinqp::tools::StateClock;
+
+constexpr double kFirstStateTimeout = 5.0;  // [s] wall
 
 std::atomic<bool> g_stop{false};
 void on_signal(int) {
   g_stop = true;
 }
 
-std::int64_t utime_now() {
-  timespec t{};
-  clock_gettime(CLOCK_REALTIME, &t);
-  return static_cast<std::int64_t>(t.tv_sec) * 1000000 + t.tv_nsec / 1000;
-}
-
-void send(lcm::LCM& lcm, const std::string& channel, ikinqp::obstacle_t& msg) {
-  msg.utime = utime_now();
+// Stamped with the newest STATE time: the pose holds at it, receivers move it on from there.
+void send(lcm::LCM& lcm, const std::string& channel, const StateClock& clock, obstacle_t& msg) {
+  msg.utime = clock.utime();
   if (lcm.publish(channel, &msg) != 0) throw std::runtime_error("LCM publish failed");
 }
 
-// ADD at `from`, then MOVE along the segment at the given speed, back and forth `passes` times,
-// each MOVE carrying the velocity so receivers can extrapolate between messages; ends at rest.
-void sweep(lcm::LCM& lcm, const std::string& channel, ikinqp::obstacle_t msg,
+void set_pose(obstacle_t& msg, const ikinqp::tools::SweepPoint& p) {
+  for (std::size_t k = 0; k < 3; ++k) {
+    msg.position[k] = p.position[k];
+    msg.velocity[k] = p.velocity[k];
+  }
+}
+
+// ADD at `from`, then MOVE along the path, one per 1/rate of STATE time and one at each turn,
+// each with the pose at the STATE time it is stamped with and the velocity receivers carry it on
+// by, so the next update finds it where they put it. Ends at rest; a restarted STATE clock (a new
+// sim, which knows no obstacle) gets the ADD again.
+void sweep(lcm::LCM& lcm, const std::string& channel, StateClock& clock, obstacle_t msg,
            const ikinqp::tools::Sweep& s) {
-  send(lcm, channel, msg);
-  msg.action = ikinqp::obstacle_t::MOVE;
-  double d[3];
-  double length = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    d[k] = s.to[static_cast<std::size_t>(k)] - s.from[static_cast<std::size_t>(k)];
-    length += d[k] * d[k];
+  const ikinqp::tools::SweepPlan plan(s);
+  const std::int64_t origin = clock.now();  // [us]
+  std::int64_t t = 0;                       // [us] since origin
+  int restarts = clock.restarts();
+  for (bool add = true;; add = false) {
+    const ikinqp::tools::SweepPoint p = plan.at(t);
+    set_pose(msg, p);
+    msg.action = add || clock.restarts() != restarts ? obstacle_t::ADD : obstacle_t::MOVE;
+    restarts = clock.restarts();
+    send(lcm, channel, clock, msg);
+    if (p.done) return;
+    const bool in_time = clock.wait_until(origin + plan.next(t));
+    t = clock.now() - origin;
+    if (!in_time) break;
   }
-  length = std::sqrt(length);
-  const double pass_time = length / s.speed;
-  timespec t{};
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  const double period = 1.0 / s.rate;
-  for (std::int64_t i = 1; !g_stop; ++i) {
-    const double time = static_cast<double>(i) * period;
-    const double progress = pass_time > 0.0 ? time / pass_time : static_cast<double>(s.passes);
-    const bool done = progress >= s.passes;
-    const double p = done ? s.passes : progress;
-    const int pass = std::min(static_cast<int>(p), s.passes - 1);
-    const bool back = pass % 2 == 1;
-    const double f = back ? 1.0 - (p - pass) : p - pass;  // fraction along from -> to
-    for (int k = 0; k < 3; ++k) {
-      msg.position[k] = s.from[static_cast<std::size_t>(k)] + f * d[k];
-      msg.velocity[k] = done || length == 0.0 ? 0.0 : (back ? -1.0 : 1.0) * s.speed * d[k] / length;
-    }
-    // Absolute sleep: the motion keeps its speed whatever publishing costs.
-    timespec next = t;
-    const double at = static_cast<double>(t.tv_nsec) * 1e-9 + time;
-    next.tv_sec += static_cast<time_t>(at);
-    next.tv_nsec = static_cast<long>((at - std::floor(at)) * 1e9);
-    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
-    send(lcm, channel, msg);
-    if (done) break;
-  }
+  // Stopped: leave it at rest where it is now rather than flying on.
+  set_pose(msg, ikinqp::tools::SweepPoint{plan.at(t).position, {}, true});
+  msg.action = obstacle_t::MOVE;
+  send(lcm, channel, clock, msg);
 }
 
 }  // namespace
@@ -89,13 +83,15 @@ int main(int argc, char** argv) {
       throw std::runtime_error("attach: no arm '" + options->message.arm + "' in " +
                                options->config);
     }
-    const std::string url = options->lcm_url.empty() ? sc.lcm.url : options->lcm_url;
+    const std::string url = ikinqp::config::lcm_url(sc, options->lcm_url);
     lcm::LCM lcm(url);
     if (!lcm.good()) throw std::runtime_error("cannot start LCM on '" + url + "'");
+    StateClock clock(lcm, sc.lcm.state_channel, g_stop, "ikinqp-obstacles", options->wall_clock);
+    if (!clock.start(kFirstStateTimeout)) return 1;
     if (options->sweep) {
-      sweep(lcm, sc.lcm.obstacle_channel, options->message, *options->sweep);
+      sweep(lcm, sc.lcm.obstacle_channel, clock, options->message, *options->sweep);
     } else {
-      send(lcm, sc.lcm.obstacle_channel, options->message);
+      send(lcm, sc.lcm.obstacle_channel, clock, options->message);
     }
     return 0;
   } catch (const std::exception& e) {

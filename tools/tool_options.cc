@@ -86,10 +86,12 @@ const char* waypoint_usage() noexcept {
          "         [--pose x y z qw qx qy qz]                    one pose (one arm)\n"
          "         [--file FILE]                                 ARM x y z qw qx qy qz T "
          "[replace]\n"
-         "         [--append-all] [--replace]\n"
+         "         [--append-all] [--replace] [--wall-clock]\n"
          "  Random: one stream per arm (or --arm), N per arm (0 = until SIGINT), each sent when\n"
          "  the previous segment is due to finish; --append-all queues them all at once.\n"
-         "  Orientation: the end-effector z axis along the outward sphere normal.\n";
+         "  Orientation: the end-effector z axis along the outward sphere normal.\n"
+         "  Time: the clock of STATE (sim time in lockstep): waits up to 5 s for the first STATE,\n"
+         "  paces and stamps by it; --wall-clock paces and stamps by the wall clock instead.\n";
 }
 
 std::optional<WaypointOptions> parse_waypoint_options(int argc, const char* const* argv,
@@ -125,6 +127,8 @@ std::optional<WaypointOptions> parse_waypoint_options(int argc, const char* cons
       o.append_all = true;
     } else if (a == "--replace") {
       o.replace = true;
+    } else if (a == "--wall-clock") {
+      o.wall_clock = true;
     } else {
       args.fail("unknown argument '" + std::string(a) + "'");
     }
@@ -189,7 +193,7 @@ std::vector<FileWaypoint> parse_waypoint_file(const std::string& text, const std
 }
 
 const char* obstacle_usage() noexcept {
-  return "usage: ikinqp-obstacles --config SCENARIO.yaml [--lcm-url URL] COMMAND\n"
+  return "usage: ikinqp-obstacles --config SCENARIO.yaml [--lcm-url URL] [--wall-clock] COMMAND\n"
          "  add ID sphere R | capsule R HALF_LEN | cylinder R HALF_LEN | box HX HY HZ\n"
          "      --at x y z [--quat qw qx qy qz] [--velocity vx vy vz]\n"
          "  move ID --at x y z [--quat qw qx qy qz] [--velocity vx vy vz]\n"
@@ -199,8 +203,12 @@ const char* obstacle_usage() noexcept {
          "  clear                        remove every runtime obstacle\n"
          "  sweep ID R --from x y z --to x y z [--speed V] [--rate HZ] [--passes N]\n"
          "      add a sphere of radius R at FROM and move it to TO at V m/s (default 0.1),\n"
-         "      N passes back and forth (default 1), MOVE at HZ (default 50)\n"
-         "  Sizes and positions in metres, world frame; the quaternion is (w, x, y, z).\n";
+         "      N passes back and forth (default 1), MOVE at HZ (default 50) and at each turn;\n"
+         "      ends at rest at the end (on SIGINT, where it is)\n"
+         "  Sizes and positions in metres, world frame; the quaternion is (w, x, y, z).\n"
+         "  Time: messages are stamped, and sweep runs, in the clock of STATE (sim time in\n"
+         "  lockstep): waits up to 5 s for the first STATE; --wall-clock uses the wall clock\n"
+         "  (for use without a STATE publisher; receivers then take each pose as it arrives).\n";
 }
 
 std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* const* argv,
@@ -254,6 +262,8 @@ std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* cons
       args.word(a, o.config);
     } else if (a == "--lcm-url") {
       args.word(a, o.lcm_url);
+    } else if (a == "--wall-clock") {
+      o.wall_clock = true;
     } else if (!command.empty()) {
       if (command == "sweep" && (a == "--from" || a == "--to")) {
         args.numbers(a, a == "--from" ? o.sweep->from : o.sweep->to);

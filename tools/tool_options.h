@@ -21,6 +21,7 @@ struct WaypointOptions {
   std::string file;                           // waypoints file instead of random ones
   bool append_all = false;                    // queue everything at once instead of pacing
   bool replace = false;                       // the first waypoint of each arm replaces its queue
+  bool wall_clock = false;  // stamp and pace by the wall clock, not STATE's (no STATE publisher)
 };
 
 std::optional<WaypointOptions> parse_waypoint_options(int argc, const char* const* argv,
@@ -51,6 +52,7 @@ struct ObstacleOptions {
   std::string lcm_url;
   ikinqp::obstacle_t message;  // the message to send (sweep: its ADD)
   std::optional<Sweep> sweep;
+  bool wall_clock = false;  // stamp and pace by the wall clock, not STATE's (no STATE publisher)
 };
 
 std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* const* argv,

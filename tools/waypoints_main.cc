@@ -1,10 +1,10 @@
 // ikinqp-waypoints: random waypoints on the scenario's sphere, a file of waypoints, or one pose.
 #include <signal.h>
-#include <time.h>
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <deque>
 #include <fstream>
@@ -14,6 +14,7 @@
 
 #include "ikinqp_common/scenario.h"
 #include "sphere_waypoints.h"
+#include "state_clock.h"
 #include "tool_options.h"
 
 namespace {
@@ -25,24 +26,7 @@ void on_signal(int) {
   g_stop = true;
 }
 
-double now_s() {
-  timespec t{};
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
-// Sleeps until monotonic time `t` [s]; false when interrupted by a stop signal.
-bool sleep_until(double t) {
-  while (!g_stop) {
-    const double left = t - now_s();
-    if (left <= 0.0) return true;
-    const double step = std::min(left, 0.1);
-    timespec d{static_cast<time_t>(step),
-               static_cast<long>((step - static_cast<double>(static_cast<time_t>(step))) * 1e9)};
-    nanosleep(&d, nullptr);
-  }
-  return false;
-}
+constexpr double kFirstStateTimeout = 5.0;  // [s] wall
 
 // One arm's waypoints: a fixed list, or drawn from the sphere without end (count 0).
 struct Stream {
@@ -51,7 +35,7 @@ struct Stream {
   std::unique_ptr<ikinqp::tools::SphereSampler> sampler;
   std::int64_t remaining = 0;  // sampler draws left; < 0 = unlimited
   double duration = 0.0;
-  double send_at = 0.0;  // [s] relative to the start
+  double send_at = 0.0;  // [s] of STATE time since the start
   double finish = 0.0;   // when the last sent segment is due to finish, if started at once [s]
   bool first = true;
 
@@ -117,12 +101,16 @@ int run(const ikinqp::tools::WaypointOptions& o) {
     throw std::runtime_error("--append-all needs --count N (or --file / --pose)");
   }
 
-  const std::string url = o.lcm_url.empty() ? sc.lcm.url : o.lcm_url;
+  const std::string url = ikinqp::config::lcm_url(sc, o.lcm_url);
   lcm::LCM lcm(url);
   if (!lcm.good()) throw std::runtime_error("cannot start LCM on '" + url + "'");
 
+  // Paced and stamped in STATE time, as the daemon runs the segments.
+  ikinqp::tools::StateClock clock(lcm, sc.lcm.state_channel, g_stop, "ikinqp-waypoints",
+                                  o.wall_clock);
+  if (!clock.start(kFirstStateTimeout)) return 1;
   std::int64_t id = 0;
-  const double start = now_s();
+  const std::int64_t start = clock.now();  // [us]
   while (!g_stop) {
     // The stream whose next waypoint is due first; send it, then schedule its successor for when
     // this segment is due to finish (a little early, so the daemon has it queued in time).
@@ -135,11 +123,9 @@ int run(const ikinqp::tools::WaypointOptions& o) {
       streams.erase(due);
       continue;
     }
-    if (!o.append_all && !sleep_until(start + due->send_at)) break;
+    if (!o.append_all && !clock.wait_until(start + std::llround(1e6 * due->send_at))) break;
     ikinqp::waypoint_t msg;
-    timespec real{};
-    clock_gettime(CLOCK_REALTIME, &real);
-    msg.utime = static_cast<std::int64_t>(real.tv_sec) * 1000000 + real.tv_nsec / 1000;
+    msg.utime = clock.utime();
     msg.id = id++;
     msg.arm = w.arm;
     std::copy(w.position.begin(), w.position.end(), msg.position);
