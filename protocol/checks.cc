@@ -155,8 +155,13 @@ bool Decoder::check_state(const ikinqp::state_t& msg, StateInput& out,
     }
   }
   for (const ikinqp::contact_t& c : msg.contacts) {
-    if (!std::isfinite(c.distance) || !finite(c.position, 3) ||
-        std::abs(c.distance) > kMaxContactDistance || norm3(c.position) > kWorkspaceRadius) {
+    if (!std::isfinite(c.distance) || !finite(c.position, 3)) {
+      refuse(why, Refusal::kNonFinite,
+             "STATE: contact %.40s|%.40s: non-finite distance or position", c.geom_a.c_str(),
+             c.geom_b.c_str());
+      return false;
+    }
+    if (std::abs(c.distance) > kMaxContactDistance || norm3(c.position) > kWorkspaceRadius) {
       refuse(why, Refusal::kOutOfRange, "STATE: contact %.40s|%.40s: distance or position",
              c.geom_a.c_str(), c.geom_b.c_str());
       return false;

@@ -1,5 +1,6 @@
 #include "ikinqp_protocol/lcm_url.h"
 
+#include <algorithm>
 #include <cctype>
 #include <vector>
 
@@ -68,12 +69,17 @@ std::string check_lcm_url(std::string_view url, bool allow_remote) {
 
 int lcm_url_ttl(std::string_view url) noexcept {
   if (url.rfind("udpm://", 0) != 0) return 0;
-  const std::size_t at = url.find("ttl=");
-  if (at == std::string_view::npos) return 0;
-  std::size_t end = url.find('&', at);
-  if (end == std::string_view::npos) end = url.size();
-  const int ttl = parse_ttl(url.substr(at + 4, end - at - 4));
-  return ttl < 0 ? 0 : ttl;
+  const std::size_t q = url.find('?');
+  // The "ttl" key itself, as check_lcm_url reads it (not "xttl=" or a "ttl=" elsewhere).
+  for (std::string_view rest = q == std::string_view::npos ? "" : url.substr(q + 1);
+       !rest.empty();) {
+    const std::size_t amp = rest.find('&');
+    const std::string_view item = rest.substr(0, amp);
+    if (item.substr(0, 4) == "ttl=") return std::max(0, parse_ttl(item.substr(4)));
+    if (amp == std::string_view::npos) break;
+    rest.remove_prefix(amp + 1);
+  }
+  return 0;
 }
 
 }  // namespace ikinqp::protocol

@@ -32,10 +32,8 @@ class Cursor {
   }
   // An int32 count in [lo, hi]; 0 on failure.
   int count(int lo, int hi, const char* field) noexcept {
-    if (!ok_ || !take(4)) return truncated(), 0;
-    const auto v = static_cast<std::int32_t>(
-        (std::uint32_t{p_[pos_ - 4]} << 24) | (std::uint32_t{p_[pos_ - 3]} << 16) |
-        (std::uint32_t{p_[pos_ - 2]} << 8) | std::uint32_t{p_[pos_ - 1]});
+    const std::int32_t v = int32();
+    if (!ok_) return 0;
     if (v < lo || v > hi) {
       refuse(why_, Refusal::kTooLarge, "%s: %s = %d, expected %d..%d", what_, field, v, lo, hi);
       ok_ = false;
@@ -43,15 +41,35 @@ class Cursor {
     }
     return v;
   }
-  // LCM string: int32 length (NUL included), the bytes, a NUL last.
+  // LCM string: int32 length (NUL included, so at least 1), the bytes, a NUL last. A length below
+  // 1 is no LCM string at all (malformed), one above max_name + 1 a name too large.
   void string(int max_name, const char* field) noexcept {
-    const int n = count(1, max_name + 1, field);
+    const std::int32_t n = int32();
     if (!ok_) return;
+    if (n < 1) {
+      refuse(why_, Refusal::kUndecodable, "%s: %s length %d (a string holds at least its NUL)",
+             what_, field, n);
+      ok_ = false;
+      return;
+    }
+    if (n > max_name + 1) {
+      refuse(why_, Refusal::kTooLarge, "%s: %s length %d, at most %d", what_, field, n,
+             max_name + 1);
+      ok_ = false;
+      return;
+    }
     if (!take(n)) return truncated();
     if (p_[pos_ - 1] != 0) fail(Refusal::kUndecodable, "string without its NUL");
   }
 
  private:
+  // A big-endian int32; 0 (and the failure) when the packet ends first.
+  std::int32_t int32() noexcept {
+    if (!ok_ || !take(4)) return truncated(), 0;
+    return static_cast<std::int32_t>(
+        (std::uint32_t{p_[pos_ - 4]} << 24) | (std::uint32_t{p_[pos_ - 3]} << 16) |
+        (std::uint32_t{p_[pos_ - 2]} << 8) | std::uint32_t{p_[pos_ - 1]});
+  }
   bool take(long long bytes) noexcept {
     if (bytes < 0 || bytes > size_ - pos_) return false;
     pos_ += bytes;
@@ -79,7 +97,8 @@ bool scan_state(const void* data, int size, const WireLimits& l, Rejection& why)
   Cursor c(data, size, "STATE", why);
   c.hash(ikinqp::state_t::getHash());
   c.skip(4 * 8);  // utime, sender, step, command_cycle
-  const int arms = c.count(l.arms, l.arms, "num_arms");
+  // Fewer arms than the scenario's is a well-formed packet missing one: the check says so.
+  const int arms = c.count(0, l.arms, "num_arms");
   for (int a = 0; a < arms && c.ok(); ++a) {
     c.string(l.max_name, "arm name");
     const int dof = c.count(0, l.max_dof, "dof");
@@ -99,7 +118,7 @@ bool scan_command(const void* data, int size, const WireLimits& l, Rejection& wh
   Cursor c(data, size, "COMMAND", why);
   c.hash(ikinqp::command_t::getHash());
   c.skip(3 * 8);  // utime, cycle, state_step
-  const int arms = c.count(l.arms, l.arms, "num_arms");
+  const int arms = c.count(0, l.arms, "num_arms");
   for (int a = 0; a < arms && c.ok(); ++a) {
     c.string(l.max_name, "arm name");
     const int dof = c.count(0, l.max_dof, "dof");

@@ -12,7 +12,7 @@ namespace ikinqp::protocol {
 
 // The largest message a receiver takes; set from the scenario at set-up.
 struct WireLimits {
-  int arms = 0;     // exact arm count of STATE and COMMAND (the scenario's)
+  int arms = 0;     // most arms of STATE and COMMAND (the scenario's; fewer: the check refuses)
   int max_dof = 0;  // joints of any arm
   int max_contacts = 0;
   int max_name = 0;  // bytes of a string, NUL excluded
