@@ -22,3 +22,21 @@ if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
   # The script bounds each of its steps (about 30 s in all here); this is the backstop.
   set_tests_properties(process.multihost PROPERTIES LABELS process TIMEOUT 600)
 endif()
+
+# Fuzz (tests/process/fuzz_driver.cc): during a closed-loop lockstep run of the two-arm scenario
+# with waypoints queued, a burst of bad packets (random, cut, other fingerprints, fragmented,
+# wrong counts and lengths, NaN, flipped bytes) on every channel the sim and the daemon read; the
+# driver checks that both go on, count every refusal by code and stay within their memory.
+if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
+  add_executable(fuzz_driver fuzz_driver.cc)
+  target_link_libraries(fuzz_driver PRIVATE ikinqp_protocol ikinqp_tools ikinqp_common
+    ikinqp_lcmtypes ikinqp_warnings)
+  set(fuzz_config ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms.yaml)
+  set(fuzz_sim_log ${CMAKE_CURRENT_BINARY_DIR}/fuzz_sim.stderr)
+  add_test(NAME process.fuzz
+    COMMAND ${IKINQP_NETNS_RUN} --timeout 110
+      --service "exec $<TARGET_FILE:ikinqp-sim> --config ${fuzz_config} --lockstep --lcm-url '${IKINQP_TEST_LCM_URL}' 2>${fuzz_sim_log}"
+      --service "$<TARGET_FILE:ikinqp-daemon> --config ${fuzz_config} --lockstep --lcm-url '${IKINQP_TEST_LCM_URL}'"
+      -- $<TARGET_FILE:fuzz_driver> ${fuzz_config} ${IKINQP_TEST_LCM_URL} ${fuzz_sim_log})
+  set_tests_properties(process.fuzz PROPERTIES LABELS process TIMEOUT 120)
+endif()
