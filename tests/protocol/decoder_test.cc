@@ -386,10 +386,10 @@ TEST_F(DecoderTest, WaypointRefusals) {
   EXPECT_EQ(with([](auto& m) { m.orientation[0] = 1e308; }), Refusal::kNonUnitQuaternion);
   EXPECT_EQ(with([](auto& m) { scale_quaternion(m.orientation, 0.0); }),
             Refusal::kNonUnitQuaternion);
-  for (double t : {0.0, -0.0, -1.0, -1e-300, kMaxWaypointDuration + 1e-3, 1e308}) {
+  for (double t : {0.0, -0.0, -1.0, -1e-300, kMaxWaypointDuration + kEps, 1e308}) {
     EXPECT_EQ(with([&](auto& m) { m.duration = t; }), Refusal::kBadDuration) << t;
   }
-  for (double t : {1e-300, 1e-3, kMaxWaypointDuration}) {
+  for (double t : {1e-300, 1e-3, kMaxWaypointDuration - kEps, kMaxWaypointDuration}) {
     EXPECT_EQ(with([&](auto& m) { m.duration = t; }), Refusal::kNone) << t;
   }
   for (int mode : {2, -1, 127, -128}) {
