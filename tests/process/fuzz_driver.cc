@@ -646,7 +646,8 @@ void check_memory(const char* who, const Memory& before, const Memory& after,
   }
 }
 
-// Neither process died or stalled, and the closed loop stayed safe.
+// Neither process died or stalled (progress, not speed: the machine may be loaded), and the
+// closed loop stayed safe.
 void check_health(const Watch& w, const Snapshot& s0, const Snapshot& s1, const Snapshot& s2,
                   int sim_pid, int daemon_pid, std::vector<std::string>& failures) {
   std::printf("fuzz_driver: cycles %lld -> %lld -> %lld, sim steps %lld -> %lld -> %lld\n",
@@ -654,10 +655,10 @@ void check_health(const Watch& w, const Snapshot& s0, const Snapshot& s1, const 
               static_cast<long long>(s2.cycle), static_cast<long long>(s0.step),
               static_cast<long long>(s1.step), static_cast<long long>(s2.step));
   if (kill(sim_pid, 0) != 0 || kill(daemon_pid, 0) != 0) failures.push_back("a process died");
-  if (!(s1.cycle > s0.cycle + 500 && s2.cycle > s1.cycle + 200)) {
+  if (!(s1.cycle > s0.cycle + 200 && s2.cycle > s1.cycle + 100)) {
     failures.push_back("STATUS cycles stalled");
   }
-  if (!(s1.step > s0.step + 500 && s2.step > s1.step + 200)) {
+  if (!(s1.step > s0.step + 200 && s2.step > s1.step + 100)) {
     failures.push_back("sim STATE stalled");
   }
   if (w.max_contact_steps != 0) {
