@@ -111,6 +111,8 @@ bool scan_state(const void* data, int size, const WireLimits& l, Rejection& why)
     c.skip(4 * 8);  // distance, position
   }
   c.skip(8 + 1);  // contact_steps, holding
+  const int codes = c.count(0, kNumRefusals, "num_refusal_codes");
+  c.skip(8LL * codes);  // refusals
   return c.ok();
 }
 

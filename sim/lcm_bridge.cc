@@ -52,7 +52,7 @@ std::optional<ReceivedCommand> LcmBridge::take_command() {
 }
 
 void LcmBridge::publish_state() {
-  const ikinqp::state_t msg = to_message(sim_.state(), sender_);
+  const ikinqp::state_t msg = to_message(sim_.state(), sender_, refusals_);
   lcm_.publish(channels_.state_channel, &msg);
 }
 

@@ -1,12 +1,16 @@
 #include "lcm_messages.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include "ikinqp_protocol/limits.h"
 
 #include "ikinqp_common/obstacle_time.h"
 
 namespace ikinqp::sim {
 
-ikinqp::state_t to_message(const SimState& s, std::int64_t sender) {
+ikinqp::state_t to_message(const SimState& s, std::int64_t sender,
+                           const protocol::RefusalCounts& refusals) {
   ikinqp::state_t m{};
   m.utime = std::llround(s.time * 1e6);
   m.sender = sender;
@@ -22,8 +26,12 @@ ikinqp::state_t to_message(const SimState& s, std::int64_t sender) {
     am.tau = a.tau;
     m.arms.push_back(std::move(am));
   }
-  m.num_contacts = static_cast<std::int32_t>(s.contacts.size());
-  for (const Contact& c : s.contacts) {
+  // At most what a receiver takes (protocol::kMaxContacts); contact_steps still counts them all.
+  const std::size_t contacts =
+      std::min(s.contacts.size(), static_cast<std::size_t>(protocol::kMaxContacts));
+  m.num_contacts = static_cast<std::int32_t>(contacts);
+  for (std::size_t k = 0; k < contacts; ++k) {
+    const Contact& c = s.contacts[k];
     ikinqp::contact_t cm{};
     cm.geom_a = c.geom_a;
     cm.geom_b = c.geom_b;
@@ -33,6 +41,8 @@ ikinqp::state_t to_message(const SimState& s, std::int64_t sender) {
   }
   m.contact_steps = s.contact_steps;
   m.holding = s.holding;
+  m.num_refusal_codes = protocol::kNumRefusals;
+  m.refusals.assign(refusals.begin(), refusals.end());
   return m;
 }
 

@@ -8,12 +8,15 @@
 #include <vector>
 
 #include "ikinqp_protocol/inputs.h"
+#include "ikinqp_protocol/refusal.h"
 #include "simulator.h"
 
 namespace ikinqp::sim {
 
-// utime is sim time [us]; `sender` names this run of the sim (state_t.sender).
-ikinqp::state_t to_message(const SimState& state, std::int64_t sender = 1);
+// utime is sim time [us]; `sender` names this run of the sim (state_t.sender); `refusals` are
+// the inputs the sim refused, by code.
+ikinqp::state_t to_message(const SimState& state, std::int64_t sender = 1,
+                           const protocol::RefusalCounts& refusals = {});
 
 // A checked COMMAND (every arm, scenario order) as the simulator's command.
 Command to_command(const protocol::CommandInput& in, const std::vector<ArmLayout>& arms);

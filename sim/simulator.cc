@@ -67,6 +67,7 @@ Simulator::Simulator(const config::Scenario& scenario, int obstacle_slots) : sce
   target_q_ = q_ref_;
   target_qd_ = qd_ref_;
   target_qdd_ = qdd_ref_;
+  catch_up_.assign(nv, 0.0);
   control_ = std::make_unique<ComputedTorque>(
       std::move(nominal_model),
       ComputedTorqueGains{scenario_.sim.bandwidth, scenario_.sim.damping_ratio}, std::move(effort));
@@ -137,20 +138,30 @@ void Simulator::step() {
 }
 
 void Simulator::follow_target(double dt) {
-  // The reference moves to the command at most at the URDF velocity limit: whatever a command
-  // asks after a hold or a restart, the servo is never asked to catch up faster than that.
+  // A command within one control period's motion of the reference is followed as it is; one
+  // farther away (after a hold, a restart, a faulty sender) is approached on a profile within the
+  // URDF velocity limit and the scenario's acceleration limit, so the servo is never asked to
+  // catch up faster than the arm may move.
+  const double period = std::max(dt, 1.0 / scenario_.rate);
+  const double a = scenario_.controller.acceleration_limit > 0.0
+                       ? scenario_.controller.acceleration_limit
+                       : kCatchUpAcceleration;
   for (std::size_t i = 0; i < q_ref_.size(); ++i) {
     const double gap = target_q_[i] - q_ref_[i];
-    const double reach = v_max_[i] * dt;
-    if (std::abs(gap) <= reach) {
+    if (std::abs(gap) <= v_max_[i] * period * (1.0 + 1e-9) && std::abs(catch_up_[i]) <= a * dt) {
       q_ref_[i] = target_q_[i];
       qd_ref_[i] = std::clamp(target_qd_[i], -v_max_[i], v_max_[i]);
       qdd_ref_[i] = target_qdd_[i];
-    } else {
-      q_ref_[i] += std::copysign(reach, gap);
-      qd_ref_[i] = std::copysign(v_max_[i], gap);
-      qdd_ref_[i] = 0.0;
+      catch_up_[i] = 0.0;
+      continue;
     }
+    // Braking curve to the target, capped by the velocity limit; the speed changes by <= a dt.
+    const double want = std::copysign(std::min(v_max_[i], std::sqrt(2.0 * a * std::abs(gap))), gap);
+    const double v = catch_up_[i] + std::clamp(want - catch_up_[i], -a * dt, a * dt);
+    qdd_ref_[i] = (v - catch_up_[i]) / dt;
+    catch_up_[i] = v;
+    q_ref_[i] += v * dt;
+    qd_ref_[i] = v;
   }
 }
 

@@ -74,7 +74,7 @@ class Simulator {
 
  private:
   void update_state();
-  void follow_target(double dt);  // q_ref_ toward target_q_ within the velocity limits
+  void follow_target(double dt);  // q_ref_ toward target_q_ within velocity, acceleration limits
 
   const config::Scenario scenario_;
   std::string mjcf_;
@@ -87,7 +87,10 @@ class Simulator {
   std::vector<double> q_ref_, qd_ref_, qdd_ref_, tau_;     // applied reference, per dof
   std::vector<double> target_q_, target_qd_, target_qdd_;  // the last command, per dof
   std::vector<double> v_max_;                              // URDF velocity limits [rad/s]
-  double last_command_time_ = 0.0;                         // [s]
+  std::vector<double> catch_up_;  // reference speed while approaching a far command [rad/s]
+  // [rad/s^2] when the scenario sets no acceleration limit.
+  static constexpr double kCatchUpAcceleration = 10.0;
+  double last_command_time_ = 0.0;  // [s]
   SimState state_;
 };
 

@@ -10,6 +10,7 @@ inline constexpr int kMaxArms = 8;                 // arms in one scenario
 inline constexpr int kMaxArmDof = 16;              // joints of one arm
 inline constexpr int kMaxContacts = 256;           // contacts in one STATE
 inline constexpr int kMaxNameLength = 128;         // bytes of an arm, link or geom name
-inline constexpr int kMaxObstacleCapacity = 1024;  // runtime obstacle slots of a scenario
+inline constexpr int kMaxObstacleCapacity = 64;  // runtime obstacle slots: each is paired with
+                                                 // every link and slot (a QP row per pair)
 
 }  // namespace ikinqp::protocol

@@ -205,7 +205,7 @@ TEST_F(BadScenario, ParentChildAndExcludedPairsAreNotStartPairs) {
 TEST_F(BadScenario, IntegersAreCheckedBeforeAnyCast) {
   expect_refused(
       variant("  profile: quintic", "  profile: quintic\n  obstacle_capacity: 4294967312"),
-      {"controller.obstacle_capacity", "[0, 1024]", "4294967312"});
+      {"controller.obstacle_capacity", "[0, 64]", "4294967312"});
   expect_refused(variant("rate: 1000", "rate: 1000\ndaemon: {sched_priority: 4294967346}"),
                  {"daemon.sched_priority", "SCHED_FIFO", "4294967346"});
   expect_refused(variant("  seed: 1", "  seed: -1"), {"waypoints.seed", "[0, "});

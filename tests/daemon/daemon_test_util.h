@@ -31,6 +31,8 @@ inline ikinqp::state_t resting_state(const config::ArmConfig& arm) {
   state.arms[0].tau.assign(arm.q_init.size(), 0.0);
   state.num_contacts = 0;
   state.contact_steps = 0;
+  state.sender = 1;
+  state.num_refusal_codes = 0;
   state.holding = false;
   return state;
 }

@@ -51,6 +51,9 @@ ikinqp::state_t sample_state() {
   m.contacts.push_back(c);
   m.contact_steps = 7;
   m.holding = true;
+  m.sender = 5;
+  m.num_refusal_codes = 3;
+  m.refusals = {0, 4, 9};
   return m;
 }
 
@@ -128,6 +131,13 @@ ikinqp::status_t sample_status() {
   m.tracking_position_error = {0.001, 0.002};
   m.tracking_orientation_error = {0.01, 0.02};
   m.waypoints_queued = {1, 0};
+  m.num_refusal_codes = 2;
+  m.refusals = {0, 3};
+  m.state_sender = 77;
+  m.tracking_deviation = 0.004;
+  m.resyncs = 1;
+  m.obstacle_jumps = 2;
+  m.last_obstacle_jump = "left/ForeArm_Link|obstacle/3";
   return m;
 }
 

@@ -62,6 +62,11 @@ status_t status(std::int64_t cycle, std::int8_t outcome, double cycle_time_ms, i
   s.tracking_position_error = {0.001 * static_cast<double>(cycle)};
   s.tracking_orientation_error = {0.0};
   s.waypoints_queued = {1};
+  s.num_refusal_codes = 0;
+  s.state_sender = 1;
+  s.tracking_deviation = 0.0;
+  s.resyncs = 0;
+  s.obstacle_jumps = 0;
   return s;
 }
 
@@ -98,6 +103,8 @@ state_t state(std::int64_t command_cycle, std::vector<double> q, std::int64_t co
   s.num_contacts = 0;
   s.contact_steps = contact_steps;
   s.holding = false;
+  s.sender = 1;
+  s.num_refusal_codes = 0;
   return s;
 }
 

@@ -67,7 +67,7 @@ TEST(Messages, CommandByArmNameAndStateBack) {
   msg.arms[0].dof = 6;
   EXPECT_FALSE(command_from(msg, decoder, sim, c));
   msg = hold_message(sc, 1);
-  msg.arms[0].q_ref[0] = 100.0;  // beyond the joint limits: refused, not applied
+  msg.arms[0].q_ref[1] = 3.0;  // beyond joint 2's limits (2.41 rad): refused, not applied
   EXPECT_FALSE(command_from(msg, decoder, sim, c));
   msg = hold_message(sc, 1);
   msg.arms[0].qd_ref[0] = 2.0;  // beyond the 1.3963 rad/s limit
@@ -83,9 +83,9 @@ TEST(Messages, FarCommandIsFollowedWithinTheVelocityLimits) {
   msg.arms[0].q_ref[0] = sc.arms[0].q_init[0] + 1.0;
   Command c;
   ASSERT_TRUE(command_from(msg, decoder, sim, c));
-  ASSERT_EQ(sim.apply(c), "");
   double fastest = 0.0;
   for (int i = 0; i < 3000; ++i) {
+    ASSERT_EQ(sim.apply(c), "");  // as a sender would, every cycle (or the sim holds)
     sim.step();
     fastest = std::max(fastest, std::abs(sim.state().arms[0].qd[0]));
   }
