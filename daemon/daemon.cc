@@ -381,7 +381,6 @@ void Daemon::pair_name(int k, std::string& out) const noexcept {
 }
 
 void Daemon::fill_command() noexcept {
-  const bool hold = status_outcome_ == ikinqp::status_t::STALE_STATE;
   const Eigen::VectorXd& q = controller_->q();
   const Eigen::VectorXd& v = controller_->v();
   const Eigen::VectorXd& a = controller_->a();
@@ -394,8 +393,8 @@ void Daemon::fill_command() noexcept {
     for (int j = 0; j < c.dof; ++j) {
       const auto i = static_cast<std::size_t>(j);
       c.q_ref[i] = q[offset + j];
-      c.qd_ref[i] = hold ? 0.0 : v[offset + j];
-      c.qdd_ref[i] = hold ? 0.0 : a[offset + j];
+      c.qd_ref[i] = v[offset + j];
+      c.qdd_ref[i] = a[offset + j];
     }
   }
 }
@@ -459,7 +458,10 @@ void Daemon::publish(const std::string& channel, const Message& msg) noexcept {
 }
 
 void Daemon::write() noexcept {
-  if (started_) {
+  // No COMMAND while STATE is stale: the robot holds on its own once COMMAND stops (as when the
+  // daemon dies), and a restarted one, heard but not adopted yet, must not be driven toward a
+  // reference computed for the stream that died.
+  if (started_ && status_outcome_ != ikinqp::status_t::STALE_STATE) {
     fill_command();
     publish(scenario_.lcm.command_channel, command_);
   }
@@ -479,6 +481,7 @@ void Daemon::run_lockstep() noexcept {
   while (!g_stop.load(std::memory_order_relaxed) && !io_->transport_failed() &&
          (options_.cycles == 0 || updates_ < options_.cycles)) {
     watchdog();
+    const std::int64_t taken = state_.received_ns;  // changes when read() takes a followed STATE
     const bool woke = io_->wait_state(0.1);
     read();
     if (!started_) {
@@ -491,9 +494,10 @@ void Daemon::run_lockstep() noexcept {
     if (new_state_) {
       update();
       write();
-    } else if (woke) {
+    } else if (woke && state_.received_ns != taken) {
       // The same STATE again (the sim repeats it while it waits): the COMMAND may have been
-      // lost, so send it again rather than run a cycle the sim will not step for.
+      // lost, so send it again rather than run a cycle the sim will not step for. A refused
+      // STATE (another sender) is no reason to send.
       write();
     }
   }

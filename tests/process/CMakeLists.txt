@@ -23,6 +23,23 @@ if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
   set_tests_properties(process.multihost PROPERTIES LABELS process TIMEOUT 600)
 endif()
 
+# The daemon's STATE stream across process deaths (tests/process/restart_driver.cc): the driver
+# starts, kills (-9) and restarts the sim and the daemon itself inside one namespace, runs a second
+# STATE publisher, and checks STATE, COMMAND and STATUS as any listener sees them.
+if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
+  add_executable(restart_driver restart_driver.cc restart_support.cc)
+  target_link_libraries(restart_driver PRIVATE ikinqp ikinqp_common ikinqp_lcmtypes
+    ikinqp_warnings)
+  foreach(mode sim_kill daemon_kill other_lockstep other_realtime)
+    add_test(NAME process.restart_${mode}
+      COMMAND ${IKINQP_NETNS_RUN} --timeout 90
+        -- $<TARGET_FILE:restart_driver> ${mode} $<TARGET_FILE:ikinqp-sim>
+          $<TARGET_FILE:ikinqp-daemon> $<TARGET_FILE:ikinqp-waypoints>
+          ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms.yaml ${IKINQP_TEST_LCM_URL})
+    set_tests_properties(process.restart_${mode} PROPERTIES LABELS process TIMEOUT 110)
+  endforeach()
+endif()
+
 # Fuzz (tests/process/fuzz_driver.cc): during a closed-loop lockstep run of the two-arm scenario
 # with waypoints queued, a burst of bad packets (random, cut, other fingerprints, fragmented,
 # wrong counts and lengths, NaN, flipped bytes) on every channel the sim and the daemon read; the
