@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "ikinqp_common/scenario.h"
+#include "ikinqp_protocol/decoder.h"
 #include "state_clock.h"
 #include "sweep_plan.h"
 #include "tool_options.h"
@@ -23,8 +24,16 @@ void on_signal(int) {
   g_stop = true;
 }
 
+// The receivers' own check (ikinqp_protocol): what the daemon or the sim would refuse is not sent.
+const ikinqp::protocol::Decoder* g_rules = nullptr;
+
 // Stamped with the newest STATE time: the pose holds at it, receivers move it on from there.
 void send(lcm::LCM& lcm, const std::string& channel, const StateClock& clock, obstacle_t& msg) {
+  ikinqp::protocol::ObstacleInput checked;
+  ikinqp::protocol::Rejection why;
+  if (g_rules != nullptr && !g_rules->check_obstacle(msg, checked, why)) {
+    throw std::runtime_error(std::string("not sent: ") + why.text.data());
+  }
   msg.utime = clock.utime();
   if (lcm.publish(channel, &msg) != 0) throw std::runtime_error("LCM publish failed");
 }
@@ -83,6 +92,8 @@ int main(int argc, char** argv) {
       throw std::runtime_error("attach: no arm '" + options->message.arm + "' in " +
                                options->config);
     }
+    const ikinqp::protocol::Decoder rules(ikinqp::protocol::arm_infos(sc));
+    g_rules = &rules;
     const std::string url = ikinqp::config::lcm_url(sc, options->lcm_url);
     lcm::LCM lcm(url);
     if (!lcm.good()) throw std::runtime_error("cannot start LCM on '" + url + "'");

@@ -10,6 +10,9 @@
 #include <stdexcept>
 #include <utility>
 
+#include "ikinqp_protocol/limits.h"
+#include "ikinqp_protocol/wire_scan.h"
+
 namespace ikinqp::tools {
 
 namespace {
@@ -89,12 +92,18 @@ std::int64_t StateClock::now() const {
 }
 
 void StateClock::on_state(const lcm::ReceiveBuffer* rbuf, const std::string&, StateClock* self) {
+  // Only the time is read, but the whole packet is scanned first: lcm-gen's decoder would size
+  // arrays from counts the packet does not hold.
+  constexpr protocol::WireLimits kAny{protocol::kMaxArms, protocol::kMaxArmDof,
+                                      protocol::kMaxContacts, protocol::kMaxNameLength};
+  const int size = static_cast<int>(rbuf->data_size);
+  protocol::Rejection why;
   ikinqp::state_t msg;
   bool ok = false;
   try {
-    ok = msg.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0;
+    ok = protocol::scan_state(rbuf->data, size, kAny, why) && msg.decode(rbuf->data, 0, size) >= 0;
   } catch (const std::exception&) {
-    ok = false;  // e.g. a negative or huge array count
+    ok = false;
   }
   if (ok) return self->take(msg.utime);
   if (self->ignored_++ == 0) {

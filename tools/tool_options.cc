@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "ikinqp_protocol/rules.h"
+
 namespace ikinqp::tools {
 
 namespace {
@@ -145,7 +147,7 @@ std::optional<WaypointOptions> parse_waypoint_options(int argc, const char* cons
   if (o.pose) {
     const auto& p = *o.pose;
     const double norm = std::sqrt(p[3] * p[3] + p[4] * p[4] + p[5] * p[5] + p[6] * p[6]);
-    if (std::abs(norm - 1.0) > 1e-3) {
+    if (std::abs(norm - 1.0) > ikinqp::protocol::kUnitQuaternionTolerance) {
       error = "--pose: the quaternion qw qx qy qz must be unit";
       return std::nullopt;
     }
@@ -181,7 +183,8 @@ std::vector<FileWaypoint> parse_waypoint_file(const std::string& text, const std
     w.duration = v[7];
     if (!(w.duration > 0.0)) throw fail("duration must be > 0");
     const double norm = std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]);
-    if (std::abs(norm - 1.0) > 1e-3) throw fail("the quaternion must be unit");
+    if (std::abs(norm - 1.0) > ikinqp::protocol::kUnitQuaternionTolerance)
+      throw fail("the quaternion must be unit");
     if (f.size() == 10) {
       if (f[9] != "replace" && f[9] != "append")
         throw fail("'" + f[9] + "': expected replace or append");
@@ -346,7 +349,8 @@ std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* cons
     for (int k = 0; k < 3; ++k) m.position[k] = o.sweep->from[static_cast<std::size_t>(k)];
   }
   const double* q = m.orientation;
-  if (std::abs(std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) - 1.0) > 1e-3) {
+  if (std::abs(std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) - 1.0) >
+      ikinqp::protocol::kUnitQuaternionTolerance) {
     error = "--quat: expected a unit quaternion";
     return std::nullopt;
   }

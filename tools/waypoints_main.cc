@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "ikinqp_common/scenario.h"
+#include "ikinqp_protocol/decoder.h"
 #include "sphere_waypoints.h"
 #include "state_clock.h"
 #include "tool_options.h"
@@ -101,6 +102,7 @@ int run(const ikinqp::tools::WaypointOptions& o) {
     throw std::runtime_error("--append-all needs --count N (or --file / --pose)");
   }
 
+  const ikinqp::protocol::Decoder rules(ikinqp::protocol::arm_infos(sc));
   const std::string url = ikinqp::config::lcm_url(sc, o.lcm_url);
   lcm::LCM lcm(url);
   if (!lcm.good()) throw std::runtime_error("cannot start LCM on '" + url + "'");
@@ -134,6 +136,12 @@ int run(const ikinqp::tools::WaypointOptions& o) {
     const bool replace = w.replace || (o.replace && due->first);
     msg.mode = replace ? ikinqp::waypoint_t::REPLACE : ikinqp::waypoint_t::APPEND;
     due->first = false;
+    ikinqp::protocol::WaypointInput checked;
+    ikinqp::protocol::Rejection why;
+    if (!rules.check_waypoint(msg, checked, why)) {  // the daemon's own check: it would refuse it
+      std::fprintf(stderr, "ikinqp-waypoints: not sent: %s\n", why.text.data());
+      continue;
+    }
     if (lcm.publish(sc.lcm.waypoint_channel, &msg) != 0)
       throw std::runtime_error("LCM publish failed");
     std::printf("waypoint %lld %s  p %.4f %.4f %.4f  q %.4f %.4f %.4f %.4f  T %.3f s%s\n",

@@ -13,7 +13,8 @@ constexpr double kMaxObstacleLead = 0.1;  // [s]
 
 // How far [s] to advance a pose stamped `pose_utime` [us] to the receiver's `now_utime` [us].
 constexpr double obstacle_lead(std::int64_t pose_utime, std::int64_t now_utime) noexcept {
-  const double lead = 1e-6 * static_cast<double>(now_utime - pose_utime);
+  // In double: any two int64 times, however far apart, give a finite difference (no overflow).
+  const double lead = 1e-6 * (static_cast<double>(now_utime) - static_cast<double>(pose_utime));
   return (lead > 0.0 && lead <= kMaxObstacleLead) ? lead : 0.0;
 }
 

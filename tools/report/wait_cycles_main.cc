@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <ikinqp/status_t.hpp>
 #include <optional>
 #include <string>
@@ -63,10 +64,17 @@ std::optional<Options> parse(int argc, char** argv) {
 struct Latest {
   long long cycle = -1;
   bool ok_seen = false;
-  void on_status(const lcm::ReceiveBuffer*, const std::string&, const ikinqp::status_t* m) {
-    cycle = m->cycle;
-    ok_seen = ok_seen || m->outcome == ikinqp::status_t::OK;
+  // Raw: a malformed STATUS is skipped, never thrown out of LCM's handler.
+  static void on_status(const lcm::ReceiveBuffer* rbuf, const std::string&, Latest* self) {
+    try {
+      if (self->msg.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+    } catch (const std::exception&) {
+      return;
+    }
+    self->cycle = self->msg.cycle;
+    self->ok_seen = self->ok_seen || self->msg.outcome == ikinqp::status_t::OK;
   }
+  ikinqp::status_t msg;
 };
 
 int run(const Options& o) {
@@ -81,7 +89,7 @@ int run(const Options& o) {
     return 1;
   }
   Latest latest;
-  lcm.subscribe(o.channel, &Latest::on_status, &latest);
+  lcm.subscribeFunction(o.channel, &Latest::on_status, &latest);
   const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout);
   const auto spin_until = [&](auto done) {
     while (!done()) {
