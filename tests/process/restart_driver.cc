@@ -213,11 +213,15 @@ void check_jumps(Monitor& m, Checks& c) {
   c.expect(off <= kSameQ, "a resync put q_ref " + num(off) + " rad from the STATE it names");
 }
 
-void print_outcomes(const Monitor& m) {
+// Outcome counts; and no COMMAND from a stale cycle (one could reach a restarted sim).
+void check_outcomes(const Monitor& m, Checks& c) {
   std::printf("restart_driver: STATUS outcomes:");
   for (int k = 0; k < 7; ++k) std::printf(" %d:%lld", k, static_cast<long long>(m.outcomes[k]));
   std::printf(
-      " (0 OK, 1 SOFTENED, 2 HELD, 3 STALE_STATE, 4 NO_STATE, 5 ACC_RELAXED, 6 TRACKING)\n");
+      " (0 OK, 1 SOFTENED, 2 HELD, 3 STALE_STATE, 4 NO_STATE, 5 ACC_RELAXED, 6 TRACKING); %lld "
+      "COMMAND of STALE_STATE cycles\n",
+      static_cast<long long>(m.stale_commands));
+  c.expect(m.stale_commands == 0, "the daemon sent COMMAND while STATE was stale");
 }
 
 // A copy of the scenario for the restarted sim: joints 6 and 7 of every arm moved 0.6, 0.7 rad.
@@ -382,7 +386,7 @@ int sim_kill(const Setup& s) {
   check_restart_speed(m, r, c);
   check_streams(m, c);
   check_jumps(m, c);
-  print_outcomes(m);
+  check_outcomes(m, c);
   stop_all({daemon.get(), sim.get()}, c);
   return c.result("sim_kill");
 }
@@ -458,7 +462,7 @@ int daemon_kill(const Setup& s) {
   if (first) check_speed_around(st, kill_step, first->state_step + 200, "kill to new daemon", c);
   check_streams(m, c);
   check_jumps(m, c);
-  print_outcomes(m);
+  check_outcomes(m, c);
   stop_all({daemon.get(), sim.get()}, c);
   return c.result("daemon_kill");
 }
@@ -569,7 +573,7 @@ int other_lockstep(const Setup& s) {
   check_refused(m, m.fake_sender, refused0, c, "lockstep");
   check_streams(m, c);
   check_jumps(m, c);
-  print_outcomes(m);
+  check_outcomes(m, c);
   stop_all({fake.get(), daemon.get(), sim.get()}, c);
   return c.result("other_lockstep");
 }
@@ -644,7 +648,7 @@ int other_realtime(const Setup& s) {
   check_restart_speed(m, r, c);
   check_streams(m, c);
   check_jumps(m, c);
-  print_outcomes(m);
+  check_outcomes(m, c);
   stop_all({fake.get(), daemon.get(), sim.get()}, c);
   return c.result("other_realtime");
 }

@@ -120,7 +120,7 @@ void Monitor::trace_to(const std::string& dir) {
     trace_[k] = std::fopen((dir + "/" + names[k] + ".csv").c_str(), "w");
     if (trace_[k] == nullptr) throw std::runtime_error("cannot write traces to " + dir);
   }
-  std::fprintf(trace_[0], "wall,sender,step,command_cycle,holding,contacts,q...,qd...\n");
+  std::fprintf(trace_[0], "wall,sender,step,command_cycle,holding,contacts,q...,qd...,tau...\n");
   std::fprintf(trace_[1], "wall,cycle,state_step,q_ref...,qd_ref...\n");
   std::fprintf(trace_[2], "wall,cycle,outcome,resyncs,state_sender,tracking_deviation,state_age\n");
 }
@@ -141,6 +141,8 @@ void Monitor::trace_state(const ikinqp::state_t& m) {
     for (double x : a.q) std::fprintf(f, ",%.6f", x);
   for (const auto& a : m.arms)
     for (double x : a.qd) std::fprintf(f, ",%.5f", x);
+  for (const auto& a : m.arms)
+    for (double x : a.tau) std::fprintf(f, ",%.3f", x);
   std::fprintf(f, "\n");
 }
 
@@ -231,6 +233,7 @@ void Monitor::handle_status(const lcm::ReceiveBuffer*, const std::string&,
   }
   if (m->outcome >= 0 && m->outcome < 8) ++outcomes[m->outcome];
   if (m->outcome == ikinqp::status_t::ACCELERATION_RELAXED) relaxed_at_ = statuses;
+  stale_cycle_ = m->outcome == ikinqp::status_t::STALE_STATE ? m->cycle : -1;
   resyncs_at_[m->cycle] = m->resyncs;
   if (on_status) on_status(*m);
 }
@@ -291,6 +294,8 @@ double Monitor::to_measured(const std::vector<double>& q_ref, std::int64_t step)
 void Monitor::handle_command(const lcm::ReceiveBuffer*, const std::string&,
                              const ikinqp::command_t* m) {
   ++commands;
+  // A stale cycle keeps its number; the resync that ends it runs the next one.
+  if (m->cycle == stale_cycle_) ++stale_commands;
   if (trace_[1] != nullptr) trace_command(*m);
   check_step(*m);
   command = *m;

@@ -99,6 +99,7 @@ class Monitor {
   std::optional<ikinqp::command_t> command;
   std::int64_t statuses = 0, commands = 0;
   std::int64_t outcomes[8] = {};
+  std::int64_t stale_commands = 0;  // COMMANDs of a cycle whose STATUS said STALE_STATE
   std::function<void(const ikinqp::command_t&)> on_command;  // per COMMAND, after logging
   std::function<void(const ikinqp::status_t&)> on_status;
 
@@ -147,7 +148,9 @@ class Monitor {
   std::vector<Jump> resync_jumps_;
   std::map<std::int64_t, std::int64_t> resyncs_at_;  // STATUS cycle -> resyncs (this epoch)
   double worst_ratio_ = 0.0;
-  std::int64_t relaxed_at_ = -1;  // STATUS count at the newest ACCELERATION_RELAXED one
+  std::int64_t relaxed_at_ = -1;
+  std::int64_t stale_cycle_ = -1;  // cycle of the newest STATUS while it says STALE_STATE  //
+                                   // STATUS count at the newest ACCELERATION_RELAXED one
   double worst_qd_ref_ = 0.0;
   int epochs_ = 1;
 };
