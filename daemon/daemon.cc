@@ -153,6 +153,7 @@ void Daemon::read_states() noexcept {
         break;
     }
     state_ = s;  // the newest wins; older ones are superseded
+    state_tag_ = io_->popped(LcmIo::Channel::kState);
     got_state = true;
   }
   if (got_state) {
@@ -163,7 +164,13 @@ void Daemon::read_states() noexcept {
       started_ = true;
     }
   }
-  state_age_ = started_ ? 1e-9 * static_cast<double>(monotonic_ns() - state_.received_ns) : -1.0;
+  if (!started_) {
+    state_age_ = -1.0;
+  } else {
+    state_age_ = replay_clock_ != nullptr
+                     ? replay_clock_->state_age
+                     : 1e-9 * static_cast<double>(monotonic_ns() - state_.received_ns);
+  }
 }
 
 void Daemon::read_rejections() noexcept {
@@ -384,7 +391,7 @@ void Daemon::fill_command() noexcept {
   const Eigen::VectorXd& q = controller_->q();
   const Eigen::VectorXd& v = controller_->v();
   const Eigen::VectorXd& a = controller_->a();
-  command_.utime = lockstep_ ? state_.utime : realtime_us();
+  command_.utime = lockstep_ ? state_.utime : write_utime_;
   command_.cycle = cycle_;
   command_.state_step = state_.step;
   for (int k = 0; k < controller_->num_arms(); ++k) {
@@ -402,7 +409,7 @@ void Daemon::fill_command() noexcept {
 void Daemon::fill_status() noexcept {
   const CycleStats& st = controller_->stats();
   const bool ran = controller_ran_;
-  status_.utime = lockstep_ && started_ ? state_.utime : realtime_us();
+  status_.utime = lockstep_ && started_ ? state_.utime : write_utime_;
   status_.cycle = cycle_;
   status_.outcome = status_outcome_;
   assign_bounded(status_.reason, reason_);
@@ -449,6 +456,26 @@ void Daemon::fill_status() noexcept {
         so3_log(want.rotation * ref.linear().transpose()).norm();
     status_.waypoints_queued[i] = controller_->waypoints_queued(k);
   }
+  fill_replay_record();
+}
+
+void Daemon::fill_replay_record() noexcept {
+  const auto tag = [&](LcmIo::Channel c) { return io_->popped(c); };
+  status_.updates = updates_;
+  status_.state_seq = state_tag_.seq;
+  status_.state_hash = static_cast<std::int64_t>(state_tag_.hash);
+  status_.state_step = started_ ? state_.step : -1;
+  status_.waypoint_seq = tag(LcmIo::Channel::kWaypoint).seq;
+  status_.waypoint_hash = static_cast<std::int64_t>(tag(LcmIo::Channel::kWaypoint).hash);
+  status_.obstacle_seq = tag(LcmIo::Channel::kObstacle).seq;
+  status_.obstacle_hash = static_cast<std::int64_t>(tag(LcmIo::Channel::kObstacle).hash);
+  // The solver's time cap, or the widening steps skipped once the cycle had used one cap.
+  const CycleStats& st = controller_->stats();
+  const bool widened = st.outcome == CycleOutcome::kAccelerationRelaxed;
+  status_.time_capped =
+      controller_ran_ &&
+      (st.qp_status == QpStatus::kTimeLimit || st.fallback_status == QpStatus::kTimeLimit ||
+       (widened && st.cycle_time > controller_->settings().qp_max_time));
 }
 
 template <typename Message>
@@ -458,6 +485,7 @@ void Daemon::publish(const std::string& channel, const Message& msg) noexcept {
 }
 
 void Daemon::write() noexcept {
+  write_utime_ = replay_clock_ != nullptr ? replay_clock_->utime : realtime_us();
   // No COMMAND while STATE is stale: the robot holds on its own once COMMAND stops (as when the
   // daemon dies), and a restarted one, heard but not adopted yet, must not be driven toward a
   // reference computed for the stream that died.

@@ -48,6 +48,15 @@ class Daemon {
   const ikinqp::command_t& command() const noexcept { return command_; }
   const ikinqp::status_t& status() const noexcept { return status_; }
   bool lockstep() const noexcept { return lockstep_; }
+  std::int64_t updates() const noexcept { return updates_; }
+
+  // Replay (ikinqp-replay): the clock readings a cycle takes, supplied from a log (nullptr: the
+  // clocks). Everything else a cycle depends on is in its inputs.
+  struct ClockReadings {
+    double state_age = -1.0;  // STATUS.state_age [s]
+    std::int64_t utime = 0;   // STATUS.utime (real time) [us]
+  };
+  void replay_clock(const ClockReadings* readings) noexcept { replay_clock_ = readings; }
 
  private:
   // Sender's obstacle id per collision-world slot (world id % capacity); -1 = free.
@@ -69,6 +78,7 @@ class Daemon {
   void reject(const Rejection& why) noexcept;
   void fill_command() noexcept;
   void fill_status() noexcept;
+  void fill_replay_record() noexcept;
   template <typename Message>
   void publish(const std::string& channel, const Message& msg) noexcept;
   void run_lockstep() noexcept;
@@ -92,6 +102,7 @@ class Daemon {
   std::int64_t updates_ = 0;       // update() calls, whatever they did (--cycles counts these)
   std::int64_t resyncs_ = 0;       // resyncs to the measured state, since start
   StateInput state_;               // newest STATE of the followed sender
+  InputTag state_tag_;             // its place in the STATE stream
   std::int64_t cycled_step_ = -1;  // STATE step of the last update
   std::int64_t rejected_ = 0;
   protocol::RefusalCounts refusals_{};
@@ -114,6 +125,9 @@ class Daemon {
   ikinqp::status_t status_;
   std::vector<std::uint8_t> buffer_;
   std::int64_t publish_failures_ = 0;
+
+  const ClockReadings* replay_clock_ = nullptr;
+  std::int64_t write_utime_ = 0;  // the clock reading of this write() [us]
 
   std::ofstream dump_;
   std::int64_t watchdog_interval_ns_ = 0;  // 0: not under a systemd watchdog

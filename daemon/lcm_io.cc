@@ -14,6 +14,12 @@ std::int64_t monotonic_ns() noexcept {
   return static_cast<std::int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
 }
 
+void InputTag::add(const void* data, int size) noexcept {
+  ++seq;
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (int i = 0; i < size; ++i) hash = (hash ^ p[i]) * 1099511628211ULL;
+}
+
 LcmIo::LcmIo(const std::string& url, const config::LcmConfig& channels, std::vector<ArmInfo> arms)
     : channels_(channels), lcm_(url), decoder_(std::move(arms)) {
   if (!lcm_.good()) throw std::runtime_error("cannot start LCM on '" + url + "'");
@@ -66,34 +72,36 @@ void LcmIo::on_packet(Channel channel, const void* data, int size) noexcept {
   using protocol::Refusal;
   using protocol::refuse;
   Rejection why;
+  InputTag& tag = received_[static_cast<int>(channel)];
+  tag.add(data, size);
   switch (channel) {
     case Channel::kState: {
-      StateInput s;
-      if (!decoder_.decode_state(data, size, s, why)) break;
-      s.received_ns = monotonic_ns();
+      Tagged<StateInput> s{{}, tag};
+      if (!decoder_.decode_state(data, size, s.value, why)) break;
+      s.value.received_ns = monotonic_ns();
       if (!states_.push(s)) {
         refuse(why, Refusal::kFull, "STATE: queue full (cycle thread stalled), step %lld dropped",
-               static_cast<long long>(s.step));
+               static_cast<long long>(s.value.step));
         break;
       }
       state_arrived_.release();
       return;
     }
     case Channel::kWaypoint: {
-      WaypointInput w;
-      if (!decoder_.decode_waypoint(data, size, w, why)) break;
+      Tagged<WaypointInput> w{{}, tag};
+      if (!decoder_.decode_waypoint(data, size, w.value, why)) break;
       if (!waypoints_.push(w)) {
         refuse(why, Refusal::kFull, "WAYPOINT %lld: queue full",
-               static_cast<long long>(w.waypoint.id));
+               static_cast<long long>(w.value.waypoint.id));
         break;
       }
       return;
     }
     case Channel::kObstacle: {
-      ObstacleInput o;
-      if (!decoder_.decode_obstacle(data, size, o, why)) break;
+      Tagged<ObstacleInput> o{{}, tag};
+      if (!decoder_.decode_obstacle(data, size, o.value, why)) break;
       if (!obstacles_.push(o)) {
-        refuse(why, Refusal::kFull, "OBSTACLE %d: queue full", o.id);
+        refuse(why, Refusal::kFull, "OBSTACLE %d: queue full", o.value.id);
         break;
       }
       return;

@@ -26,6 +26,16 @@ using protocol::Rejection;
 using protocol::StateInput;
 using protocol::WaypointInput;
 
+// Where an input stands in its channel's stream as received: packets counted from 1 (refused ones
+// too) and a chained FNV-1a hash of their bytes. STATUS records it, so a replay finds the inputs
+// of each cycle in a log, and knows when the log lacks one.
+struct InputTag {
+  static constexpr std::uint64_t kSeed = 14695981039346656037ULL;
+  std::int64_t seq = 0;
+  std::uint64_t hash = kSeed;
+  void add(const void* data, int size) noexcept;
+};
+
 class LcmIo {
  public:
   enum class Channel { kState, kWaypoint, kObstacle };
@@ -43,9 +53,15 @@ class LcmIo {
   void on_packet(Channel channel, const void* data, int size) noexcept;
 
   // Cycle thread.
-  bool pop_state(StateInput& out) noexcept { return states_.pop(out); }
-  bool pop_waypoint(WaypointInput& out) noexcept { return waypoints_.pop(out); }
-  bool pop_obstacle(ObstacleInput& out) noexcept { return obstacles_.pop(out); }
+  bool pop_state(StateInput& out) noexcept { return pop(states_, Channel::kState, out); }
+  bool pop_waypoint(WaypointInput& out) noexcept {
+    return pop(waypoints_, Channel::kWaypoint, out);
+  }
+  bool pop_obstacle(ObstacleInput& out) noexcept {
+    return pop(obstacles_, Channel::kObstacle, out);
+  }
+  // The tag of the last input popped from a channel's ring.
+  const InputTag& popped(Channel c) const noexcept { return popped_[static_cast<int>(c)]; }
   bool pop_rejection(Rejection& out) noexcept { return rejections_.pop(out); }
   // Rejections of a code whose text did not fit the ring (counted, text lost).
   std::int64_t rejections_lost(int code) const noexcept {
@@ -62,6 +78,20 @@ class LcmIo {
   bool transport_failed() const noexcept { return failed_.load(std::memory_order_relaxed); }
 
  private:
+  template <typename T>
+  struct Tagged {
+    T value;
+    InputTag tag;
+  };
+  template <typename Ring, typename T>
+  bool pop(Ring& ring, Channel c, T& out) noexcept {
+    Tagged<T> t;
+    if (!ring.pop(t)) return false;
+    out = t.value;
+    popped_[static_cast<int>(c)] = t.tag;
+    return true;
+  }
+
   static void on_state(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmIo* self);
   static void on_waypoint(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmIo* self);
   static void on_obstacle(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmIo* self);
@@ -69,9 +99,9 @@ class LcmIo {
   void receive_loop() noexcept;
 
   // The rings first: their indices are cache-line aligned, so members between them would pad.
-  SpscRing<StateInput, 64> states_;
-  SpscRing<WaypointInput, 256> waypoints_;
-  SpscRing<ObstacleInput, 256> obstacles_;
+  SpscRing<Tagged<StateInput>, 64> states_;
+  SpscRing<Tagged<WaypointInput>, 256> waypoints_;
+  SpscRing<Tagged<ObstacleInput>, 256> obstacles_;
   SpscRing<Rejection, 64> rejections_;
   config::LcmConfig channels_;
   lcm::LCM lcm_;
@@ -81,6 +111,8 @@ class LcmIo {
   std::atomic<bool> running_{false};
   std::atomic<bool> failed_{false};
   std::thread thread_;
+  std::array<InputTag, 3> received_{};  // receive thread, by Channel
+  std::array<InputTag, 3> popped_{};    // cycle thread, by Channel
 };
 
 std::int64_t monotonic_ns() noexcept;  // CLOCK_MONOTONIC [ns]

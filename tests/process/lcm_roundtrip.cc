@@ -138,6 +138,15 @@ ikinqp::status_t sample_status() {
   m.resyncs = 1;
   m.obstacle_jumps = 2;
   m.last_obstacle_jump = "left/ForeArm_Link|obstacle/3";
+  m.updates = 13;
+  m.state_seq = 14;
+  m.state_hash = -5;
+  m.state_step = 15;
+  m.waypoint_seq = 3;
+  m.waypoint_hash = 6;
+  m.obstacle_seq = 2;
+  m.obstacle_hash = 7;
+  m.time_capped = 1;
   return m;
 }
 
