@@ -30,7 +30,7 @@ controller:
   posture: 1.0e-4
   profile: quintic
 lcm:
-  url: "udpm://239.255.76.67:7667?ttl=0"
+  url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 sim:
   physics_rate: 1000            # [Hz]
   bandwidth: 50                 # computed-torque error dynamics [rad/s]

@@ -155,12 +155,33 @@ def ee_tracking(d, out):
     return out
 
 
+def compare_plot(d, out):
+    """ikinqp-report --compare: the largest |q_ref(A) - q_ref(B)| per cycle over time."""
+    c = read(os.path.join(d, "compare.csv"))
+    if not c or c["cycle"].size == 0:
+        return None
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    diff = c["max_q_ref_diff_rad"]
+    ax.plot(c["time_s"], np.maximum(diff, 1e-18), lw=0.8)
+    ax.set_yscale("log")
+    ax.set(xlabel="time [s] (A's COMMAND.utime)", ylabel="max |q_ref A - q_ref B| [rad]",
+           title="Difference of the two runs' references (0 shown at 1e-18)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
 def main():
     if len(sys.argv) != 2:
         print(__doc__, file=sys.stderr)
         return 2
     d = sys.argv[1]
     made = []
+    if os.path.exists(os.path.join(d, "compare.csv")):
+        made = ["compare.png"] if compare_plot(d, os.path.join(d, "compare.png")) else []
+        print("report_plots.py: wrote " + (", ".join(made) if made else "nothing"), file=sys.stderr)
+        return 0
     for name, fn in (("cycle_time_hist.png", cycle_time_hist), ("jerk_hist.png", jerk_hist),
                      ("fft.png", fft_plot), ("ee_tracking.png", ee_tracking)):
         path = fn(d, os.path.join(d, name))

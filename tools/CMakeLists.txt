@@ -12,3 +12,6 @@ target_link_libraries(ikinqp-waypoints PRIVATE ikinqp_tools ikinqp_state_clock i
 add_executable(ikinqp-obstacles obstacles_main.cc)
 target_link_libraries(ikinqp-obstacles PRIVATE ikinqp_tools ikinqp_state_clock ikinqp_warnings)
 add_subdirectory(report)
+
+# ikinqp-replay (tools/replay): reruns a logged run through the daemon cycle.
+add_subdirectory(replay)

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -11,6 +12,7 @@
 #include <ikinqp/waypoint_t.hpp>
 #include <memory>
 #include <sstream>
+#include <thread>
 
 #include "ikinqp_common/scenario.h"
 #include "ikinqp_protocol/decoder.h"
@@ -27,7 +29,8 @@ void on_signal(int) {
   g_stop = true;
 }
 
-constexpr double kFirstStateTimeout = 5.0;  // [s] wall
+constexpr double kFirstStateTimeout = 5.0;                // [s] wall
+constexpr auto kBurstGap = std::chrono::milliseconds(2);  // between --append-all messages, wall
 
 // One arm's waypoints: a fixed list, or drawn from the sphere without end (count 0).
 struct Stream {
@@ -149,6 +152,8 @@ int run(const ikinqp::tools::WaypointOptions& o) {
                 msg.position[2], msg.orientation[0], msg.orientation[1], msg.orientation[2],
                 msg.orientation[3], msg.duration, replace ? " replace" : "");
     std::fflush(stdout);
+    // A burst paced, so every receiver's socket buffer (lcm-logger's too) keeps up.
+    if (o.append_all) std::this_thread::sleep_for(kBurstGap);
     due->finish = (replace ? due->send_at : due->finish) + w.duration;
     due->send_at = std::max(0.0, due->finish - std::min(0.1, 0.5 * w.duration));
   }

@@ -31,7 +31,7 @@ endif()
 # STATE, all inside a private network namespace (never multicast on the host's).
 if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
   set(daemon_netns_run ${PROJECT_SOURCE_DIR}/tests/process/netns-run)
-  set(daemon_test_url "udpm://239.255.76.67:7667?ttl=0")
+  set(daemon_test_url "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304")
   add_executable(daemon_driver daemon_driver.cc)
   target_link_libraries(daemon_driver PRIVATE ikinqp ikinqp_common ikinqp_lcmtypes ikinqp_warnings)
   foreach(mode reach reject obstacle)

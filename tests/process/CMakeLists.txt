@@ -1,7 +1,7 @@
 # Process-level tests: real processes, real LCM, each inside a private network namespace
 # created by netns-run (UDP multicast on loopback only, ttl=0).
 set(IKINQP_NETNS_RUN ${CMAKE_CURRENT_SOURCE_DIR}/netns-run)
-set(IKINQP_TEST_LCM_URL "udpm://239.255.76.67:7667?ttl=0")
+set(IKINQP_TEST_LCM_URL "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304")
 
 add_executable(lcm_roundtrip lcm_roundtrip.cc)
 target_link_libraries(lcm_roundtrip PRIVATE ikinqp_lcmtypes ikinqp_warnings)

@@ -39,8 +39,8 @@ d_buff=$(awk '$1 == "d_buff:" {print $2; exit}' "$scenario")
 [ -n "$rate" ] && [ -n "$d_buff" ] || fail "no rate or controller.d_buff in $scenario"
 settle=1            # [s] after the last waypoint is due
 cycles=$(((count * duration + settle) * rate))
-url1='udpm://239.255.76.67:7667?ttl=1'
-url0='udpm://239.255.76.67:7667?ttl=0'
+url1='udpm://239.255.76.67:7667?ttl=1&recv_buf_size=4194304'
+url0='udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304'
 
 # Names unique per run; the pid in them lets a later run remove what a killed run left behind.
 tag=ikqmh-$$-$RANDOM

@@ -6,3 +6,16 @@ if(TARGET ikinqp-report)
   add_dependencies(report_test ikinqp-report)
   gtest_discover_tests(report_test DISCOVERY_MODE PRE_TEST TEST_PREFIX report.)
 endif()
+
+# ikinqp-replay against real logged runs (lcm-logger, private network namespace, root).
+find_program(IKINQP_LCM_LOGGER lcm-logger)
+if(TARGET ikinqp-replay AND TARGET ikinqp-sim AND IKINQP_LCM_LOGGER)
+  foreach(mode lockstep realtime)
+    add_test(NAME process.replay_${mode}
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_test.sh ${mode}
+        ${PROJECT_SOURCE_DIR}/tests/process/netns-run ${PROJECT_BINARY_DIR}
+        ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms.yaml
+        "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304" ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(process.replay_${mode} PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+  endforeach()
+endif()

@@ -67,6 +67,11 @@ status_t status(std::int64_t cycle, std::int8_t outcome, double cycle_time_ms, i
   s.tracking_deviation = 0.0;
   s.resyncs = 0;
   s.obstacle_jumps = 0;
+  s.updates = cycle;
+  s.state_seq = s.state_hash = s.waypoint_seq = s.waypoint_hash = 0;
+  s.obstacle_seq = s.obstacle_hash = 0;
+  s.state_step = cycle;
+  s.time_capped = 0;
   return s;
 }
 
@@ -251,3 +256,27 @@ TEST_F(ReportTest, ToolPrintsTheRowAndWritesTheSeries) {
 }
 
 }  // namespace
+
+// The first lines of the report say what the logger lost, by channel.
+TEST(Gaps, CountsMissingUpdatesCyclesAndInputs) {
+  ikinqp::report::Log log;
+  for (std::int64_t c : {1, 2}) {
+    log.statuses.push_back(status(c, status_t::OK, 0.01, 0, 0, 0.1, 1));
+    log.commands.push_back(command(c));
+  }
+  log.statuses.back().waypoint_seq = 3;
+  EXPECT_TRUE(ikinqp::report::find_gaps(log).complete());  // no STATE: inputs not judged
+  for (std::int64_t c : {5, 6}) {
+    log.statuses.push_back(status(c, status_t::OK, 0.01, 0, 0, 0.1, 1));
+    log.commands.push_back(command(c));
+  }
+  log.statuses.back().waypoint_seq = 3;
+  log.states.resize(1);
+  log.waypoints = 1;
+  const ikinqp::report::Gaps g = ikinqp::report::find_gaps(log);
+  EXPECT_EQ(g.status_missing, 2);
+  EXPECT_EQ(g.status_gaps, 1);
+  EXPECT_EQ(g.command_missing, 2);
+  EXPECT_EQ(g.waypoint_unlogged, 2);
+  EXPECT_NE(ikinqp::report::describe_gaps(g).find("LOG INCOMPLETE"), std::string::npos);
+}

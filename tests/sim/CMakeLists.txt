@@ -25,7 +25,7 @@ set_tests_properties(sim_render PROPERTIES TIMEOUT 120)
 # a private network namespace (netns-run; ttl=0 and loopback only).
 add_executable(sim_lockstep_driver ${PROJECT_SOURCE_DIR}/tests/process/sim_lockstep_driver.cc)
 target_link_libraries(sim_lockstep_driver PRIVATE ikinqp_common ikinqp_lcmtypes ikinqp_warnings)
-set(IKINQP_SIM_TEST_URL "udpm://239.255.76.67:7667?ttl=0")
+set(IKINQP_SIM_TEST_URL "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304")
 add_test(NAME sim_process_lockstep
   COMMAND ${PROJECT_SOURCE_DIR}/tests/process/netns-run --timeout 60
     --service "$<TARGET_FILE:ikinqp-sim> --config ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms.yaml --lockstep --lcm-url '${IKINQP_SIM_TEST_URL}'"

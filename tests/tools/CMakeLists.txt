@@ -19,5 +19,5 @@ if(TARGET ikinqp-daemon AND TARGET ikinqp-sim AND IKINQP_LCM_LOGGER)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_clock_test.sh ${PROJECT_SOURCE_DIR}/tests/process/netns-run
       $<TARGET_FILE:ikinqp-sim> $<TARGET_FILE:ikinqp-daemon> $<TARGET_FILE:ikinqp-wait-cycles>
       $<TARGET_FILE:ikinqp-obstacles> $<TARGET_FILE:tools_sweep_log_check> ${config}
-      "udpm://239.255.76.67:7667?ttl=0" ${CMAKE_CURRENT_BINARY_DIR}/sweep_state_clock.lcmlog)
+      "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304" ${CMAKE_CURRENT_BINARY_DIR}/sweep_state_clock.lcmlog)
 endif()

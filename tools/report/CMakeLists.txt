@@ -10,3 +10,6 @@ target_compile_definitions(ikinqp-report PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SO
 # The demo's driver: waits for the daemon, sends the waypoints, waits for N more cycles.
 add_executable(ikinqp-wait-cycles wait_cycles_main.cc)
 target_link_libraries(ikinqp-wait-cycles PRIVATE ikinqp_report ikinqp_lcmtypes ikinqp_lcm_url ikinqp_warnings)
+
+# The log's gaps by channel and --compare (issue 11).
+target_sources(ikinqp_report PRIVATE gaps.cc compare.cc)

@@ -130,6 +130,8 @@ Log read_log(const std::string& path, const Channels& channels) {
       ok = decode_into(*e, log.commands);
     } else {
       ++log.other_events;
+      if (e->channel == channels.waypoint) ++log.waypoints;
+      if (e->channel == channels.obstacle) ++log.obstacles;
     }
     if (!ok) ++log.undecodable;
   }

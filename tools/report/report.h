@@ -19,6 +19,8 @@ struct Channels {
   std::string status = "IKINQP_STATUS";
   std::string state = "IKINQP_STATE";
   std::string command = "IKINQP_COMMAND";
+  std::string waypoint = "IKINQP_WAYPOINT";
+  std::string obstacle = "IKINQP_OBSTACLE";
 };
 
 struct Log {
@@ -26,6 +28,8 @@ struct Log {
   std::vector<ikinqp::state_t> states;
   std::vector<ikinqp::command_t> commands;
   std::int64_t other_events = 0;  // channels the report does not read (WAYPOINT, ...)
+  std::int64_t waypoints = 0;     // WAYPOINT events (counted, not decoded)
+  std::int64_t obstacles = 0;     // OBSTACLE events
   std::int64_t undecodable = 0;   // events on our channels that failed to decode
 };
 
@@ -89,6 +93,23 @@ struct Summary {
   std::int64_t rejected_inputs = 0;  // last STATUS
   std::string last_rejection;
 };
+
+// What the log lacks: messages lost by the logger (or before it started), by channel.
+struct Gaps {
+  std::int64_t status_missing = 0, status_gaps = 0;    // STATUS.updates not logged
+  std::int64_t command_missing = 0, command_gaps = 0;  // COMMAND cycles not logged
+  std::int64_t state_missing = 0, state_gaps = 0;      // STATE steps not logged, per sender
+  // Inputs the daemon received (STATUS.*_seq) beyond those the log holds.
+  std::int64_t state_unlogged = 0, waypoint_unlogged = 0, obstacle_unlogged = 0;
+  bool complete() const {
+    return status_missing + command_missing + state_missing + state_unlogged + waypoint_unlogged +
+               obstacle_unlogged ==
+           0;
+  }
+};
+Gaps find_gaps(const Log& log);
+// One line: "log complete: ..." or "LOG INCOMPLETE: ..." with the counts.
+std::string describe_gaps(const Gaps& g);
 
 Summary summarize(const Log& log, const std::vector<JointLimits>& limits);
 

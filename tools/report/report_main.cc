@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "compare.h"
 #include "ikinqp/kinematics.h"
 #include "ikinqp_common/scenario.h"
 #include "report.h"
@@ -23,7 +24,10 @@ namespace report = ikinqp::report;
 constexpr const char* kUsage =
     "usage: ikinqp-report LOGFILE [--scenario NAME] [--out DIR] [--config SCENARIO.yaml]\n"
     "                     [--no-plots]\n"
+    "       ikinqp-report --compare A.lcmlog B.lcmlog [--out DIR] [--config ...] [--no-plots]\n"
     "  LOGFILE     an lcm-logger log of STATUS, STATE and COMMAND\n"
+    "  --compare   two runs cycle by cycle: first differing COMMAND, largest joint difference,\n"
+    "              outcomes and min distances side by side, compare.csv and compare.png\n"
     "  --scenario  name in the table row (default: the config's name, else the log's stem)\n"
     "  --out DIR   CSV series, summary.txt, row.md and PNG figures (default: LOGFILE.report)\n"
     "  --config    scenario file: channel names and the URDF joint limits to check\n"
@@ -35,6 +39,7 @@ struct Options {
   std::string scenario;
   std::string out;
   std::string config;
+  std::string compare;  // B of --compare (A is log)
   bool plots = true;
 };
 
@@ -49,6 +54,9 @@ std::optional<Options> parse(int argc, char** argv) {
       o.out = argv[++i];
     } else if (a == "--config" && has_value) {
       o.config = argv[++i];
+    } else if (a == "--compare" && i + 2 < argc) {
+      o.log = argv[++i];
+      o.compare = argv[++i];
     } else if (a == "--no-plots") {
       o.plots = false;
     } else if (!a.starts_with("-") && o.log.empty()) {
@@ -59,7 +67,7 @@ std::optional<Options> parse(int argc, char** argv) {
     }
   }
   if (o.log.empty()) return std::nullopt;
-  if (o.out.empty()) o.out = o.log + ".report";
+  if (o.out.empty()) o.out = o.log + (o.compare.empty() ? ".report" : ".compare");
   return o;
 }
 
@@ -95,24 +103,40 @@ std::string make_plots(const std::string& dir) {
   return "figures: none (no python3 with matplotlib found; install python3-matplotlib)";
 }
 
+int run_compare(const Options& o, const report::Log& a, const report::Log& b) {
+  fs::create_directories(o.out);
+  const report::Comparison c = report::compare(a, b);
+  std::string text = report::describe_gaps(report::find_gaps(a));
+  text += report::describe_gaps(report::find_gaps(b));
+  text += report::describe(c, o.log, o.compare);
+  std::ofstream(o.out + "/compare.txt") << text;
+  std::fputs(text.c_str(), stdout);
+  std::printf("CSV: %s\n", report::write_compare_csv(a, b, o.out).c_str());
+  std::printf("%s\n", o.plots ? make_plots(o.out).c_str() : "figures: skipped (--no-plots)");
+  return c.common_cycles > 0 ? 0 : 1;
+}
+
 int run(const Options& o) {
   report::Channels channels;
   std::vector<report::JointLimits> limits;
   std::string name = o.scenario;
   if (!o.config.empty()) {
     const ikinqp::config::Scenario sc = ikinqp::config::load_scenario(o.config);
-    channels = {sc.lcm.status_channel, sc.lcm.state_channel, sc.lcm.command_channel};
+    channels = {sc.lcm.status_channel, sc.lcm.state_channel, sc.lcm.command_channel,
+                sc.lcm.waypoint_channel, sc.lcm.obstacle_channel};
     limits = limits_of(sc);
     if (name.empty()) name = sc.name;
   }
   if (name.empty()) name = fs::path(o.log).stem().string();
 
   const report::Log log = report::read_log(o.log, channels);
+  if (!o.compare.empty()) return run_compare(o, log, report::read_log(o.compare, channels));
   const report::Summary s = report::summarize(log, limits);
   fs::create_directories(o.out);
   const std::vector<std::string> files = report::write_csvs(log, s, o.out);
 
   std::string text = "ikinqp-report: " + o.log + "\n";
+  text += report::describe_gaps(report::find_gaps(log));
   text += "messages: " + std::to_string(log.statuses.size()) + " STATUS, " +
           std::to_string(log.states.size()) + " STATE, " + std::to_string(log.commands.size()) +
           " COMMAND, " + std::to_string(log.other_events) + " other, " +

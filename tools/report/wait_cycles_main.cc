@@ -63,6 +63,7 @@ std::optional<Options> parse(int argc, char** argv) {
 
 struct Latest {
   long long cycle = -1;
+  long long count = 0;  // STATUS handled
   bool ok_seen = false;
   // Raw: a malformed STATUS is skipped, never thrown out of LCM's handler.
   static void on_status(const lcm::ReceiveBuffer* rbuf, const std::string&, Latest* self) {
@@ -72,6 +73,7 @@ struct Latest {
       return;
     }
     self->cycle = self->msg.cycle;
+    ++self->count;
     self->ok_seen = self->ok_seen || self->msg.outcome == ikinqp::status_t::OK;
   }
   ikinqp::status_t msg;
@@ -105,6 +107,15 @@ int run(const Options& o) {
   const int rc = ikinqp::tools::run_command(o.command);
   if (rc != 0) {
     std::fprintf(stderr, "ikinqp-wait-cycles: %s exited with %d\n", o.command[0].c_str(), rc);
+    return 1;
+  }
+  // N cycles from the end of the command: what queued while it ran is from before.
+  lcm.handleTimeout(0);
+  while (lcm.handleTimeout(0) > 0) {
+  }
+  const long long heard = latest.count;
+  if (!spin_until([&] { return latest.count > heard; })) {
+    std::fprintf(stderr, "ikinqp-wait-cycles: no STATUS after the command\n");
     return 1;
   }
   const long long start = latest.cycle;

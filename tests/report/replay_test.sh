@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# A logged closed-loop run in a private network namespace, replayed offline by ikinqp-replay:
+# every COMMAND bit-identical; a what-if (--set controller.xi=50) differs and --compare names the
+# first differing cycle; ikinqp-report finds no gap in the log.
+#   replay_test.sh lockstep|realtime NETNS BIN_DIR CONFIG URL DIR
+# lockstep: the two-arm scenario with waypoints and runtime obstacles (add, move with a velocity,
+# attach, remove). realtime: the daemon at its rate, the sim --realtime, waypoints sent while it
+# runs (over 10 s). A log the logger lost a packet of is detected by the replay: retried once.
+set -u
+[ $# -eq 6 ] || { echo "replay_test.sh: expected 6 arguments" >&2; exit 2; }
+mode=$1 netns=$2 bin=$3 config=$4 url=$5 dir=$6
+mkdir -p "$dir"
+log=$dir/$mode.lcmlog
+
+run_lockstep() {
+  local obs="$bin/tools/ikinqp-obstacles --config $config --lcm-url '$url'"
+  local driver="$bin/tools/ikinqp-waypoints --config $config --lcm-url '$url' --append-all --count 3 --duration 1.5 &&
+    $obs add 3 sphere 0.05 --at 0.6 0.0 1.4 --velocity 0 0.05 0 && sleep 0.3 &&
+    $obs move 3 --at 0.6 0.1 1.3 --velocity 0 -0.05 0 && sleep 0.3 &&
+    $obs add 4 sphere 0.02 --at 0.0 -0.2 1.25 && $obs attach 4 left Bracelet_Link && sleep 0.3 &&
+    $obs remove 3 && sleep 0.3 && $obs remove 4"
+  "$netns" --timeout 200 \
+    --service "exec nice -n -5 lcm-logger -q -f --lcm-url='$url' $log" \
+    --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/sim/ikinqp-sim --config $config --lockstep --lcm-url '$url'\"" \
+    --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/daemon/ikinqp-daemon --config $config --lockstep --lcm-url '$url'\"" \
+    -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 3000 --timeout 180 \
+    -- bash -c "$driver"
+}
+
+run_realtime() {
+  "$netns" --timeout 200 \
+    --service "exec nice -n -5 lcm-logger -q -f --lcm-url='$url' $log" \
+    --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/sim/ikinqp-sim --config $config --realtime --lcm-url '$url'\"" \
+    --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/daemon/ikinqp-daemon --config $config --lcm-url '$url'\"" \
+    -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 3000 --timeout 180 \
+    -- "$bin/tools/ikinqp-waypoints" --config "$config" --lcm-url "$url" --count 4 --duration 2.5
+}
+
+attempt() {
+  rm -f "$log"
+  "run_$mode" > "$dir/$mode.run.txt" 2>&1 || { cat "$dir/$mode.run.txt"; return 2; }
+  sleep 0.5  # lcm-logger flushes every 100 ms
+  "$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --out "$dir/$mode.replay.lcmlog"
+}
+
+attempt
+rc=$?
+if [ $rc -eq 2 ]; then
+  echo "replay_test: the replay could not follow the log (above); one retry"
+  attempt
+  rc=$?
+fi
+[ $rc -eq 0 ] || { echo "replay_test: the replay differs from the log (exit $rc)"; exit 1; }
+
+report=$("$bin/tools/report/ikinqp-report" "$log" --no-plots --out "$dir/$mode.report")
+echo "$report" | head -3
+echo "$report" | head -3 | grep -q "log complete" || { echo "replay_test: gaps in the log"; exit 1; }
+
+"$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --set controller.xi=50 \
+  --out "$dir/$mode.xi50.lcmlog" --quiet || { echo "replay_test: --set replay failed"; exit 1; }
+cmp=$("$bin/tools/report/ikinqp-report" --compare "$log" "$dir/$mode.xi50.lcmlog" --no-plots \
+  --out "$dir/$mode.compare")
+echo "$cmp"
+echo "$cmp" | grep -q "first differing cycle: [0-9]" ||
+  { echo "replay_test: xi = 50 did not differ"; exit 1; }
+exit 0
