@@ -10,6 +10,8 @@ endif()
 # ikinqp-replay against real logged runs (lcm-logger, private network namespace, root).
 find_program(IKINQP_LCM_LOGGER lcm-logger)
 if(TARGET ikinqp-replay AND TARGET ikinqp-sim AND IKINQP_LCM_LOGGER)
+  add_executable(report_log_cut log_cut.cc)
+  target_link_libraries(report_log_cut PRIVATE ikinqp_lcmtypes ikinqp_warnings)
   foreach(mode lockstep realtime)
     add_test(NAME process.replay_${mode}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_test.sh ${mode}

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # A logged closed-loop run in a private network namespace, replayed offline by ikinqp-replay:
 # every COMMAND bit-identical; a what-if (--set controller.xi=50) differs and --compare names the
-# first differing cycle; ikinqp-report finds no gap in the log.
+# first differing cycle; ikinqp-report finds no gap in the log; a log without one cycle's STATUS
+# and a cut file stop the replay with a message naming the cycle.
 #   replay_test.sh lockstep|realtime NETNS BIN_DIR CONFIG URL DIR
 # lockstep: the two-arm scenario with waypoints and runtime obstacles (add, move with a velocity,
 # attach, remove). realtime: the daemon at its rate, the sim --realtime, waypoints sent while it
@@ -51,6 +52,22 @@ if [ $rc -eq 2 ]; then
   rc=$?
 fi
 [ $rc -eq 0 ] || { echo "replay_test: the replay differs from the log (exit $rc)"; exit 1; }
+
+# A log without one cycle's STATUS, and a cut file: the replay stops and names the cycle.
+"$bin/tests/report/report_log_cut" "$log" "$dir/$mode.cut.lcmlog" IKINQP_STATUS 1000 > /dev/null ||
+  { echo "replay_test: log_cut failed"; exit 1; }
+why=$("$bin/tools/replay/ikinqp-replay" "$dir/$mode.cut.lcmlog" --config "$config" 2>&1)
+rc=$?
+echo "cycle missing: exit $rc: $why"
+[ $rc -eq 2 ] && echo "$why" | grep -q "cycle [0-9]*: the log lacks the STATUS of update 1000" ||
+  { echo "replay_test: a missing cycle was not named"; exit 1; }
+size=$(stat -c %s "$log")
+head -c $((size * 2 / 3)) "$log" > "$dir/$mode.cut.lcmlog"
+why=$("$bin/tools/replay/ikinqp-replay" "$dir/$mode.cut.lcmlog" --config "$config" 2>&1)
+rc=$?
+echo "truncated: exit $rc: $(echo "$why" | grep truncated)"
+[ $rc -eq 2 ] && echo "$why" | grep -q "truncated after cycle [0-9]" ||
+  { echo "replay_test: a truncated log was not named"; exit 1; }
 
 report=$("$bin/tools/report/ikinqp-report" "$log" --no-plots --out "$dir/$mode.report")
 echo "$report" | head -3

@@ -136,7 +136,10 @@ LoggedRun read_log(const std::string& path, const ikinqp::config::LcmConfig& ch)
   if (!log.good()) throw Failure(path + ": cannot read");
   LoggedRun run;
   const lcm::LogEvent* e = nullptr;
+  std::FILE* f = log.getFilePtr();
+  long good_end = 0;  // where the last whole event ends [bytes]
   while ((e = log.readNextEvent()) != nullptr) {
+    good_end = std::ftell(f);
     ++run.events;
     const auto* p = static_cast<const std::uint8_t*>(e->data);
     std::vector<std::uint8_t> bytes(p, p + e->datalen);
@@ -158,10 +161,8 @@ LoggedRun read_log(const std::string& path, const ikinqp::config::LcmConfig& ch)
       run.commands.emplace(cmd.cycle, std::move(bytes));
     }
   }
-  // lcm's reader stops at a cut event; what remains of the file says so.
-  std::FILE* f = log.getFilePtr();
-  const long at = std::ftell(f);
-  run.truncated = at >= 0 && static_cast<std::uintmax_t>(at) < fs::file_size(path);
+  // lcm's reader stops at a cut event: bytes after the last whole one say so.
+  run.truncated = good_end >= 0 && static_cast<std::uintmax_t>(good_end) < fs::file_size(path);
   return run;
 }
 
