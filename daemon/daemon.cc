@@ -204,6 +204,9 @@ void Daemon::read_waypoints() noexcept {
 void Daemon::read() noexcept {
   read_states();
   read_rejections();
+  // Lockstep: inputs wait for the read of the cycle they go into (not one woken by a repeated
+  // STATE), so an obstacle's lead is always to that cycle's STATE, as a replay applies it.
+  if (lockstep_ && started_ && !new_state_) return;
   // Waypoints wait in their ring until the controller has a state to start from: reset() would
   // forget them.
   if (started_) read_waypoints();

@@ -21,7 +21,7 @@ run_lockstep() {
     $obs add 4 sphere 0.02 --at 0.0 -0.2 1.25 && $obs attach 4 left Bracelet_Link && sleep 0.3 &&
     $obs remove 3 && sleep 0.3 && $obs remove 4"
   "$netns" --timeout 200 \
-    --service "exec nice -n -5 lcm-logger -q -f --lcm-url='$url' $log" \
+    --service "exec chrt -f 5 lcm-logger -q -f --lcm-url='$url' $log" \
     --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/sim/ikinqp-sim --config $config --lockstep --lcm-url '$url'\"" \
     --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/daemon/ikinqp-daemon --config $config --lockstep --lcm-url '$url'\"" \
     -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 3000 --timeout 180 \
@@ -30,7 +30,7 @@ run_lockstep() {
 
 run_realtime() {
   "$netns" --timeout 200 \
-    --service "exec nice -n -5 lcm-logger -q -f --lcm-url='$url' $log" \
+    --service "exec chrt -f 5 lcm-logger -q -f --lcm-url='$url' $log" \
     --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/sim/ikinqp-sim --config $config --realtime --lcm-url '$url'\"" \
     --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/daemon/ikinqp-daemon --config $config --lcm-url '$url'\"" \
     -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 3000 --timeout 180 \
