@@ -2,6 +2,9 @@
 // clamped to the effort limits. M and bias come from a nominal model of its own (URDF inertias,
 // no mass scale, no friction or damping): the plant's mismatch then shows as tracking error, as it
 // would on hardware, instead of being cancelled by a controller that knows the plant exactly.
+// Like a joint drive, it never accelerates a joint beyond its velocity limit: the commanded
+// acceleration is capped so the speed approaches the limit with time constant kVelocityLimitTime,
+// whatever error it is catching up.
 #pragma once
 
 #include <vector>
@@ -18,8 +21,11 @@ struct ComputedTorqueGains {
 class ComputedTorque {
  public:
   // `nominal`: arms only, joints only of hinge/slide type (nq == nv). `effort`: |tau| limit per
-  // dof [N m] (or [N] for slides), infinity for none.
-  ComputedTorque(ModelPtr nominal, ComputedTorqueGains gains, std::vector<double> effort);
+  // dof [N m] (or [N] for slides), infinity for none; `velocity`: |qd| limit per dof [rad/s],
+  // infinity for none (empty: none at all).
+  ComputedTorque(ModelPtr nominal, ComputedTorqueGains gains, std::vector<double> effort,
+                 std::vector<double> velocity = {});
+  static constexpr double kVelocityLimitTime = 0.01;  // [s]
 
   int dofs() const { return nv_; }
   double kp() const { return kp_; }  // [1/s^2]
@@ -37,6 +43,7 @@ class ComputedTorque {
   int nv_;
   double kp_, kd_;
   std::vector<double> effort_;
+  std::vector<double> velocity_;
   std::vector<mjtNum> mass_, accel_;  // dense M (nv x nv), commanded acceleration
 };
 

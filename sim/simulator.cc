@@ -70,7 +70,8 @@ Simulator::Simulator(const config::Scenario& scenario, int obstacle_slots) : sce
   catch_up_.assign(nv, 0.0);
   control_ = std::make_unique<ComputedTorque>(
       std::move(nominal_model),
-      ComputedTorqueGains{scenario_.sim.bandwidth, scenario_.sim.damping_ratio}, std::move(effort));
+      ComputedTorqueGains{scenario_.sim.bandwidth, scenario_.sim.damping_ratio}, std::move(effort),
+      v_max_);
   obstacles_ = std::make_unique<ObstaclePool>(plant_.get(), data_.get(), arm_names(scenario_));
   contacts_ = std::make_unique<ContactMonitor>(*plant_, arm_names(scenario_));
 
