@@ -37,7 +37,7 @@ class Daemon {
 
   void read() noexcept;    // drains the receive rings: STATE, waypoints, obstacles, rejections
   void update() noexcept;  // one controller cycle, or hold / no-op when the state is stale / absent
-  void write() noexcept;   // COMMAND (once a STATE arrived) and STATUS
+  void write() noexcept;   // COMMAND (once a STATE arrived, never while it is stale) and STATUS
 
   // The loop until SIGINT/SIGTERM (request_stop) or options.cycles cycles. Returns the exit code.
   int run() noexcept;
