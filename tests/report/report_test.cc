@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "compare.h"
 #include "report.h"
 
 namespace {
@@ -279,4 +280,30 @@ TEST(Gaps, CountsMissingUpdatesCyclesAndInputs) {
   EXPECT_EQ(g.command_missing, 2);
   EXPECT_EQ(g.waypoint_unlogged, 2);
   EXPECT_NE(ikinqp::report::describe_gaps(g).find("LOG INCOMPLETE"), std::string::npos);
+}
+
+// --compare: the first cycle whose COMMAND differs in any bit, the largest joint difference.
+TEST(Compare, NamesTheFirstDifferingCycleAndTheLargestJointDifference) {
+  ikinqp::report::Log a, b;
+  for (std::int64_t c = 1; c <= 6; ++c) {
+    a.commands.push_back(command(c));
+    b.commands.push_back(command(c));
+    a.statuses.push_back(status(c, status_t::OK, 0.01, 0, 0, 0.1, 1));
+    b.statuses.push_back(
+        status(c, c == 5 ? status_t::ACCELERATION_RELAXED : status_t::OK, 0.01, 0, 0, 0.05, 1));
+  }
+  EXPECT_EQ(ikinqp::report::compare(a, a).first_diff, -1);
+  b.commands[2].arms[0].qdd_ref[1] = 1e-300;  // cycle 3: bits only
+  b.commands[4].arms[0].q_ref[1] += 0.25;     // cycle 5: the largest, joint 1
+  const ikinqp::report::Comparison c = ikinqp::report::compare(a, b);
+  EXPECT_EQ(c.common_cycles, 6);
+  EXPECT_EQ(c.differing_cycles, 2);
+  EXPECT_EQ(c.first_diff, 3);
+  EXPECT_EQ(c.max_cycle, 5);
+  EXPECT_EQ(c.max_arm, "arm");
+  EXPECT_EQ(c.max_joint, 1);
+  EXPECT_NEAR(c.max_q_diff, 0.25, 1e-12);
+  EXPECT_EQ(c.b.outcomes[status_t::ACCELERATION_RELAXED], 1);
+  const std::string text = ikinqp::report::describe(c, "A", "B");
+  EXPECT_NE(text.find("first differing cycle: 3"), std::string::npos) << text;
 }
