@@ -53,6 +53,8 @@ void refuse(Rejection& out, Refusal code, const char* format, ...) noexcept {
   out.code = code;
   va_list args;
   va_start(args, format);
+  // va_start above initialises args (clang-analyzer's valist check misses it through the macro).
+  // NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized)
   std::vsnprintf(out.text.data(), out.text.size(), format, args);
   va_end(args);
 }

@@ -8,6 +8,8 @@
 namespace ikinqp::protocol {
 namespace {
 
+constexpr long long kWord = 8;  // bytes of an int64 or a double on the wire
+
 // Cursor over a packet; the first failure sticks and says what and where.
 class Cursor {
  public:
@@ -96,7 +98,7 @@ class Cursor {
 bool scan_state(const void* data, int size, const WireLimits& l, Rejection& why) noexcept {
   Cursor c(data, size, "STATE", why);
   c.hash(ikinqp::state_t::getHash());
-  c.skip(4 * 8);  // utime, sender, step, command_cycle
+  c.skip(4 * kWord);  // utime, sender, step, command_cycle
   // Fewer arms than the scenario's is a well-formed packet missing one: the check says so.
   const int arms = c.count(0, l.arms, "num_arms");
   for (int a = 0; a < arms && c.ok(); ++a) {
@@ -108,9 +110,9 @@ bool scan_state(const void* data, int size, const WireLimits& l, Rejection& why)
   for (int k = 0; k < contacts && c.ok(); ++k) {
     c.string(l.max_name, "geom_a");
     c.string(l.max_name, "geom_b");
-    c.skip(4 * 8);  // distance, position
+    c.skip(4 * kWord);  // distance, position
   }
-  c.skip(8 + 1);  // contact_steps, holding
+  c.skip(kWord + 1);  // contact_steps, holding
   const int codes = c.count(0, kNumRefusals, "num_refusal_codes");
   c.skip(8LL * codes);  // refusals
   return c.ok();
@@ -119,7 +121,7 @@ bool scan_state(const void* data, int size, const WireLimits& l, Rejection& why)
 bool scan_command(const void* data, int size, const WireLimits& l, Rejection& why) noexcept {
   Cursor c(data, size, "COMMAND", why);
   c.hash(ikinqp::command_t::getHash());
-  c.skip(3 * 8);  // utime, cycle, state_step
+  c.skip(3 * kWord);  // utime, cycle, state_step
   const int arms = c.count(0, l.arms, "num_arms");
   for (int a = 0; a < arms && c.ok(); ++a) {
     c.string(l.max_name, "arm name");
@@ -132,16 +134,16 @@ bool scan_command(const void* data, int size, const WireLimits& l, Rejection& wh
 bool scan_waypoint(const void* data, int size, const WireLimits& l, Rejection& why) noexcept {
   Cursor c(data, size, "WAYPOINT", why);
   c.hash(ikinqp::waypoint_t::getHash());
-  c.skip(2 * 8);  // utime, id
+  c.skip(2 * kWord);  // utime, id
   c.string(l.max_name, "arm");
-  c.skip(8 * 8 + 1);  // position, orientation, duration, mode
+  c.skip(8 * kWord + 1);  // position, orientation, duration, mode
   return c.ok();
 }
 
 bool scan_obstacle(const void* data, int size, const WireLimits& l, Rejection& why) noexcept {
   Cursor c(data, size, "OBSTACLE", why);
   c.hash(ikinqp::obstacle_t::getHash());
-  c.skip(8 + 4 + 1 + 1 + 13 * 8);  // utime, id, action, shape, position .. size
+  c.skip(kWord + 4 + 1 + 1 + 13 * kWord);  // utime, id, action, shape, position .. size
   c.string(l.max_name, "arm");
   c.string(l.max_name, "link");
   return c.ok();
