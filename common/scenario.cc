@@ -339,7 +339,7 @@ void read_controller(MapReader r, const Scenario& sc, ControllerConfig& c) {
 
 // LCM subscribes by regular expression and caps channel names at LCM_MAX_CHANNEL_NAME_LENGTH.
 std::string read_channel(MapReader& ch, const std::string& key, const std::string& fallback) {
-  const std::string v = ch.text(key, fallback);
+  std::string v = ch.text(key, fallback);
   const bool plain = std::all_of(v.begin(), v.end(), [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '/';
   });
