@@ -20,12 +20,15 @@ function(ikinqp_core_library name)
   set(sources ${ARGN})
   if(sources)
     add_library(${name} STATIC ${sources})
-    target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
-    target_link_libraries(${name} PUBLIC Eigen3::Eigen PRIVATE ikinqp_warnings)
+    target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+    # Warnings are this tree's own: not in the installed targets.
+    target_link_libraries(${name} PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:ikinqp_warnings>)
     set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   else()
     add_library(${name} INTERFACE)
-    target_include_directories(${name} INTERFACE ${PROJECT_SOURCE_DIR}/include)
+    target_include_directories(${name} INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(${name} INTERFACE Eigen3::Eigen)
   endif()
 endfunction()
@@ -34,7 +37,9 @@ ikinqp_core_library(ikinqp_shape ${CMAKE_CURRENT_SOURCE_DIR}/shape.cc)
 ikinqp_core_library(ikinqp_qp ${IKINQP_QP_SOURCES})
 ikinqp_core_library(ikinqp_geom ${IKINQP_GEOM_SOURCES})
 if(IKINQP_GEOM_SOURCES)
-  target_link_libraries(ikinqp_geom PUBLIC ikinqp_shape ikinqp_urdfdom PRIVATE PkgConfig::CCD)
+  # Installed, urdfdom is ikinqp::urdfdom, made by ikinqpConfig.cmake from urdfdom's package.
+  target_link_libraries(ikinqp_geom PUBLIC ikinqp_shape $<BUILD_INTERFACE:ikinqp_urdfdom>
+    $<INSTALL_INTERFACE:ikinqp::urdfdom> PRIVATE PkgConfig::CCD)
 endif()
 ikinqp_core_library(ikinqp_ctrl ${IKINQP_CTRL_SOURCES})
 if(IKINQP_CTRL_SOURCES)
@@ -43,3 +48,10 @@ endif()
 
 add_library(ikinqp INTERFACE)
 target_link_libraries(ikinqp INTERFACE ikinqp_ctrl ikinqp_geom ikinqp_qp)
+
+# ikinqp:: names, in this tree (examples/) as installed (cmake/Install.cmake).
+foreach(part shape qp geom ctrl)
+  set_target_properties(ikinqp_${part} PROPERTIES EXPORT_NAME ${part})
+  add_library(ikinqp::${part} ALIAS ikinqp_${part})
+endforeach()
+add_library(ikinqp::ikinqp ALIAS ikinqp)

@@ -5,7 +5,12 @@ target_link_libraries(ikinqp_report PUBLIC ikinqp_lcmtypes PRIVATE ikinqp_warnin
 
 add_executable(ikinqp-report report_main.cc)
 target_link_libraries(ikinqp-report PRIVATE ikinqp_report ikinqp_common ikinqp_geom ikinqp_warnings)
-target_compile_definitions(ikinqp-report PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Installed, the plotting script is found relative to the executable (cmake/Install.cmake puts
+# it there); in the build tree, in the sources.
+file(RELATIVE_PATH IKINQP_PLOTS_FROM_BINDIR ${CMAKE_INSTALL_FULL_BINDIR}
+  ${CMAKE_INSTALL_FULL_DATADIR}/ikinqp/report_plots.py)
+target_compile_definitions(ikinqp-report PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  IKINQP_PLOTS_FROM_BINDIR="${IKINQP_PLOTS_FROM_BINDIR}")
 
 # The demo's driver: waits for the daemon, sends the waypoints, waits for N more cycles.
 add_executable(ikinqp-wait-cycles wait_cycles_main.cc)

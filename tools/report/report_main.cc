@@ -8,6 +8,7 @@
 #include <fstream>
 #include <optional>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "compare.h"
@@ -87,9 +88,21 @@ std::vector<report::JointLimits> limits_of(const ikinqp::config::Scenario& sc) {
   return out;
 }
 
+// Installed: <bindir>/IKINQP_PLOTS_FROM_BINDIR from this executable (so a moved prefix works);
+// otherwise (the build tree) the sources' copy.
+std::string plots_script() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed = exe.parent_path() / IKINQP_PLOTS_FROM_BINDIR;
+    if (fs::is_regular_file(installed, ec)) return installed.lexically_normal().string();
+  }
+  return IKINQP_SOURCE_DIR "/scripts/report_plots.py";
+}
+
 // The script exits 3 when its interpreter lacks matplotlib: then the next interpreter is tried.
 std::string make_plots(const std::string& dir) {
-  const std::string script = IKINQP_SOURCE_DIR "/scripts/report_plots.py";
+  const std::string script = plots_script();
   std::vector<std::string> pythons;
   if (const char* p = std::getenv("IKINQP_PYTHON")) pythons.emplace_back(p);
   pythons.emplace_back("python3");
