@@ -106,9 +106,13 @@ ikinqp::config::Scenario load(const Options& o) {
     fs::remove(name);
     s.path = o.config;
     return s;
-  } catch (...) {
+  } catch (const std::exception& e) {
     fs::remove(name);
-    throw;
+    // The loader names the copy: say which file and which overrides it was.
+    std::string why = e.what();
+    const auto at = why.find(name);
+    if (at != std::string::npos) why.replace(at, name.size(), o.config + " with --set");
+    throw Failure(why);
   }
 }
 
@@ -207,7 +211,9 @@ class Feeder {
 // Lockstep stamps COMMAND and STATUS with the STATE's time, real time with the clock.
 bool detect_lockstep(const LoggedRun& run) {
   for (const Status& s : run.statuses) {
-    if (s.msg.state_seq <= 0) continue;
+    if (s.msg.state_seq <= 0 || static_cast<std::size_t>(s.msg.state_seq) > run.inputs[0].size()) {
+      continue;
+    }
     const Packet& p = run.inputs[0][static_cast<std::size_t>(s.msg.state_seq - 1)];
     ikinqp::state_t st;
     try {
