@@ -17,6 +17,11 @@ if(IKINQP_BUILD_SCENARIO)
   if(TARGET ikinqp_setup)
     list(APPEND IKINQP_EXPORTED ikinqp_setup)
   endif()
+  # Like the core's: linkable into a consumer's shared library.
+  set_target_properties(ikinqp_common ikinqp_lcm_url PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  if(TARGET ikinqp_setup)
+    set_target_properties(ikinqp_setup PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  endif()
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/common/ikinqp_common
     DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
 endif()
