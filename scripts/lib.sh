@@ -12,7 +12,7 @@ IKINQP_PACKAGES=(
   libeigen3-dev liburdfdom-dev libccd-dev libmujoco-dev libqhull-dev
   libgtest-dev libbenchmark-dev libyaml-cpp-dev libsystemd-dev
   libglfw3-dev xvfb xauth python3-matplotlib
-  iproute2 util-linux
+  iproute2 util-linux systemd
 )
 
 ikinqp_install_missing() {
