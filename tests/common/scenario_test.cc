@@ -240,9 +240,9 @@ TEST_F(BadScenario, AtMostTheProtocolsArms) {
 }
 
 TEST_F(BadScenario, ChannelsAreDistinctLcmNames) {
-  expect_refused(variant("ttl=0\"", "ttl=0\"\n  channels: {state: X, command: X}"),
+  expect_refused(variant("4194304\"", "4194304\"\n  channels: {state: X, command: X}"),
                  {"lcm.channels.command", "the same channel as lcm.channels.state"});
-  expect_refused(variant("ttl=0\"", "ttl=0\"\n  channels: {status: \"S.*\"}"),
+  expect_refused(variant("4194304\"", "4194304\"\n  channels: {status: \"S.*\"}"),
                  {"lcm.channels.status", "'S.*'"});
 }
 
