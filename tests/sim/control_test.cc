@@ -153,7 +153,12 @@ TEST(Hold, StaleCommandHoldsTheLastReference) {
   Simulator sim(sc);
   std::vector<std::vector<double>> q = initial_q(sc);
   q[0][0] += 0.05;
-  ASSERT_EQ(sim.apply(hold_command(sim, q, 7)), "");
+  // Sent every step for 1 s, as a daemon would (a far command is approached within the limits),
+  // then no more.
+  for (int i = 0; i < 1000; ++i) {
+    ASSERT_EQ(sim.apply(hold_command(sim, q, 7)), "");
+    sim.step();
+  }
   const int timeout_steps = static_cast<int>(std::lround(sc.sim.command_timeout / sim.timestep()));
   for (int i = 0; i < timeout_steps - 1; ++i) sim.step();
   EXPECT_FALSE(sim.state().holding);
