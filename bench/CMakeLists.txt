@@ -12,4 +12,8 @@ foreach(bench_source ${IKINQP_BENCHES})
   endif()
   target_link_libraries(${bench_name} PRIVATE benchmark::benchmark ikinqp_warnings)
   target_compile_definitions(${bench_name} PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(IKINQP_SANITIZE)
+    # No test runs the benchmarks and instrumented timings mean nothing: build them on request only.
+    set_target_properties(${bench_name} PROPERTIES EXCLUDE_FROM_ALL ON)
+  endif()
 endforeach()

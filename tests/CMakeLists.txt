@@ -1,6 +1,11 @@
 # tests/unit/<file>_test.cc mirrors src/<file>.cc; one executable per file.
 # A test links only the area it tests, so each area builds on its own.
 file(GLOB IKINQP_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cc)
+# Label `long`: tests of many minutes under ASan + UBSan, which scripts/test --sanitize leaves out
+# to fit CI (README, "Sanitizers"): the closed loops of 0.5-1.5 M cycles and paper mode's
+# finite-difference rerun of one. Their code runs in the shorter tests and in the process tests.
+set(IKINQP_LONG_TESTS_controller_test
+  "PaperScenarios/ClosedLoop.*:Controller.PaperModeGivesTheSameMotion")
 foreach(test_source ${IKINQP_UNIT_TESTS})
   get_filename_component(test_name ${test_source} NAME_WE)
   # Without the sim MuJoCo (the oracle) is not looked for; without common/ no Gen3 files are read.
@@ -25,8 +30,17 @@ foreach(test_source ${IKINQP_UNIT_TESTS})
   target_include_directories(${test_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   target_compile_definitions(${test_name} PRIVATE
     IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IKINQP_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(${test_name} DISCOVERY_MODE PRE_TEST
-    PROPERTIES ENVIRONMENT "IKINQP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(DEFINED IKINQP_LONG_TESTS_${test_name})
+    gtest_discover_tests(${test_name} DISCOVERY_MODE PRE_TEST
+      TEST_FILTER "-${IKINQP_LONG_TESTS_${test_name}}"
+      PROPERTIES ENVIRONMENT "IKINQP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    gtest_discover_tests(${test_name} DISCOVERY_MODE PRE_TEST
+      TEST_FILTER "${IKINQP_LONG_TESTS_${test_name}}"
+      PROPERTIES ENVIRONMENT "IKINQP_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS long)
+  else()
+    gtest_discover_tests(${test_name} DISCOVERY_MODE PRE_TEST
+      PROPERTIES ENVIRONMENT "IKINQP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  endif()
 endforeach()
 
 # tests/common: the adapters' shared code (scenario loading, LCM helpers).

@@ -13,7 +13,15 @@
 #include "daemon.h"
 #include "daemon_test_util.h"
 #include "ikinqp_common/scenario.h"
+#include "sanitizers.h"
 
+namespace {
+thread_local bool t_counting = false;
+thread_local long t_allocations = 0;
+}  // namespace
+
+// Under AddressSanitizer the allocator stays ASan's and the test skips itself (sanitizers.h).
+#if !IKINQP_TEST_ASAN
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
@@ -22,8 +30,6 @@ void* __libc_memalign(std::size_t, std::size_t);
 }
 
 namespace {
-thread_local bool t_counting = false;
-thread_local long t_allocations = 0;
 void count() noexcept {
   if (t_counting) ++t_allocations;
 }
@@ -55,6 +61,7 @@ extern "C" int posix_memalign(void** out, std::size_t alignment, std::size_t n) 
   *out = __libc_memalign(alignment, n);
   return *out == nullptr ? 12 /* ENOMEM */ : 0;
 }
+#endif  // !IKINQP_TEST_ASAN
 
 namespace ikinqp::daemon {
 namespace {
@@ -74,6 +81,7 @@ struct Counter {
 using testing::encode;
 
 TEST(DaemonCycle, DoesNotAllocate) {
+  IKINQP_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   const config::Scenario sc =
       config::load_scenario(std::string(IKINQP_SOURCE_DIR) + "/config/scenario2_sphere.yaml");
   Options o;

@@ -19,5 +19,8 @@ if(TARGET ikinqp-replay AND TARGET ikinqp-sim AND IKINQP_LCM_LOGGER)
         ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms.yaml
         "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304" ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(process.replay_${mode} PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+    if(IKINQP_SANITIZE)
+      set_tests_properties(process.replay_${mode} PROPERTIES ENVIRONMENT IKINQP_SANITIZED=1)
+    endif()
   endforeach()
 endif()

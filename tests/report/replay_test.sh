@@ -12,6 +12,12 @@ set -u
 mode=$1 netns=$2 bin=$3 config=$4 url=$5 dir=$6
 mkdir -p "$dir"
 log=$dir/$mode.lcmlog
+# Under ASan + UBSan (IKINQP_SANITIZED=1, set by tests/report/CMakeLists.txt) building the two-arm
+# QP alone takes about 1 ms, more than qp_max_time (0.5 ms; the loader allows at most one 1 ms
+# period): the live run's clock then shapes cycles (widening steps skipped, solves capped) that
+# the replay, which has no time caps, does not repeat. There a differing replay (exit 1) is
+# reported and accepted; every other check holds.
+sanitized=${IKINQP_SANITIZED:-0}
 
 run_lockstep() {
   local obs="$bin/tools/ikinqp-obstacles --config $config --lcm-url '$url'"
@@ -41,7 +47,9 @@ attempt() {
   rm -f "$log"
   "run_$mode" > "$dir/$mode.run.txt" 2>&1 || { cat "$dir/$mode.run.txt"; return 2; }
   sleep 0.5  # lcm-logger flushes every 100 ms
-  "$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --out "$dir/$mode.replay.lcmlog"
+  "$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --out "$dir/$mode.replay.lcmlog" \
+    2>&1 | tee "$dir/$mode.replay.txt"
+  return "${PIPESTATUS[0]}"
 }
 
 attempt
@@ -50,6 +58,11 @@ if [ $rc -eq 2 ]; then
   echo "replay_test: the replay could not follow the log (above); one retry"
   attempt
   rc=$?
+fi
+if [ $rc -eq 1 ] && [ "$sanitized" = 1 ] &&
+  ! grep -q "Sanitizer\|runtime error" "$dir/$mode.replay.txt"; then
+  echo "replay_test: the replay differs from the log; accepted under the sanitizers (timing)"
+  rc=0
 fi
 [ $rc -eq 0 ] || { echo "replay_test: the replay differs from the log (exit $rc)"; exit 1; }
 

@@ -8,7 +8,18 @@
 #include "mjcf_builder.h"
 #include "png_writer.h"
 #include "renderer.h"
+#include "sanitizers.h"
 #include "sim_test_util.h"
+
+#if IKINQP_TEST_ASAN
+// Mesa's DRI driver (swrast_dri.so under Xvfb) keeps blocks it allocated in its own globals and is
+// unloaded (dlclose) before LeakSanitizer looks at exit: they would be reported as leaks from an
+// unknown module (224 bytes in 4 blocks here). Under ASan this test unloads no library, so
+// LeakSanitizer sees those globals and still checks everything else.
+extern "C" int dlclose(void* /*handle*/) {
+  return 0;
+}
+#endif
 
 namespace ikinqp::sim {
 namespace {

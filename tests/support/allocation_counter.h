@@ -1,11 +1,14 @@
 // Counts heap allocations of the whole test executable: operator new and malloc/calloc/realloc
 // (through glibc's __libc_* entry points; Eigen allocates with malloc). Include it in exactly one
-// translation unit of an executable.
+// translation unit of an executable. Under AddressSanitizer nothing is replaced (sanitizers.h
+// says why) and the counting tests skip themselves.
 #pragma once
 
 #include <atomic>
 #include <cstddef>
 #include <new>
+
+#include "sanitizers.h"
 
 namespace ikinqp::testing {
 
@@ -31,6 +34,7 @@ class AllocationScope {
 
 }  // namespace ikinqp::testing
 
+#if !IKINQP_TEST_ASAN
 extern "C" {
 void* __libc_malloc(std::size_t size);                     // NOLINT(bugprone-reserved-identifier)
 void* __libc_calloc(std::size_t count, std::size_t size);  // NOLINT(bugprone-reserved-identifier)
@@ -71,3 +75,4 @@ void operator delete(void* ptr, std::size_t /*size*/) noexcept {
 void operator delete[](void* ptr, std::size_t /*size*/) noexcept {
   __libc_free(ptr);
 }
+#endif  // !IKINQP_TEST_ASAN

@@ -328,6 +328,7 @@ TEST(CollisionWorld, AnalyticGradientMatchesCentralDifferences) {
 }
 
 TEST(CollisionWorld, CycleAllocatesNothing) {
+  IKINQP_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   Rig r(two_arm_config(4, 0.2, true));
   int id = 0;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();

@@ -482,6 +482,7 @@ TEST(Controller, PaperModeGivesTheSameMotion) {
 }
 
 TEST(Controller, CycleAllocatesNothing) {
+  IKINQP_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   const config::Scenario sc = scenario("scenario3_two_arms");
   auto c = controller(sc);
   testing::SphereWaypoints left(sc.waypoints, 1), right(sc.waypoints, 2);

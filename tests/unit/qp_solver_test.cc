@@ -792,6 +792,7 @@ TEST(QpSolver, WarmStartOnPerturbedRandomProblemsMeetsKkt) {
 // ---- No heap allocation in solve() -----------------------------------------------------------
 
 TEST(QpSolver, SolveDoesNotAllocate) {
+  IKINQP_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   // Positive control: the counter sees operator new and Eigen's malloc.
   g_allocations = 0;
   g_counting = true;
