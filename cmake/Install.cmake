@@ -1,13 +1,15 @@
 # cmake --install: the core's (and the scenario library's) static libraries, headers and the
 # exported ikinqp:: targets with ikinqpConfig.cmake; the executables; the Gen3 description and
 # the scenarios, the plotting script and the README under share/; the systemd units with the
-# installed paths.
+# installed paths, and the sysctl setting their LCM receive buffers need.
 include(CMakePackageConfigHelpers)
 
 set(IKINQP_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/ikinqp)
 set(IKINQP_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/ikinqp)
 set(IKINQP_SYSTEMD_UNIT_DIR lib/systemd/system CACHE STRING
   "Where the systemd units go, relative to the prefix (systemd reads /usr/local/lib/systemd/system)")
+set(IKINQP_SYSCTL_DIR lib/sysctl.d CACHE STRING
+  "Where the sysctl settings go, relative to the prefix (systemd-sysctl reads /usr/local/lib/sysctl.d)")
 
 set(IKINQP_EXPORTED ikinqp ikinqp_shape ikinqp_qp ikinqp_geom ikinqp_ctrl)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/ikinqp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
@@ -72,3 +74,6 @@ foreach(unit daemon sim)
     install(FILES ${out} DESTINATION ${IKINQP_SYSTEMD_UNIT_DIR})
   endif()
 endforeach()
+if(IKINQP_BUILD_DAEMON OR IKINQP_BUILD_SIM OR IKINQP_BUILD_TOOLS)
+  install(FILES ${PROJECT_SOURCE_DIR}/systemd/60-ikinqp.conf DESTINATION ${IKINQP_SYSCTL_DIR})
+endif()

@@ -33,6 +33,23 @@ ikinqp_install_missing() {
   DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
 }
 
+# The receive buffers the shipped LCM URLs ask for (systemd/60-ikinqp.conf, installed to
+# lib/sysctl.d): net.core.rmem_max is the machine's own (a network namespace cannot set it), so it
+# is raised here, as root, when lower; otherwise lcm-logger drops packets of fast runs.
+ikinqp_receive_buffers() {
+  local conf=$IKINQP_ROOT/systemd/60-ikinqp.conf want have
+  want=$(awk -F' *= *' '$1 == "net.core.rmem_max" { print $2 }' "$conf")
+  have=$(cat /proc/sys/net/core/rmem_max)
+  [ "$have" -ge "$want" ] && return 0
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "net.core.rmem_max is $have, below $want: logs of fast runs may lose packets" >&2
+    echo "(as root: sysctl -p $conf)" >&2
+    return 0
+  fi
+  echo "Raising net.core.rmem_max from $have to $want ($conf)"
+  sysctl -q -p "$conf"
+}
+
 ikinqp_build() {
   if [ ! -f "$IKINQP_BUILD/CMakeCache.txt" ]; then
     cmake -S "$IKINQP_ROOT" -B "$IKINQP_BUILD" -DCMAKE_BUILD_TYPE=Release -DIKINQP_WERROR=ON

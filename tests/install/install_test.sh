@@ -52,7 +52,7 @@ example)
   grep -q "ikinqp_DIR:PATH=$prefix/lib/cmake/ikinqp" "$ex/CMakeCache.txt" ||
     fail "examples/ did not find the installed package"
   "$CMAKE" --build "$ex" -j2 || fail "build of examples/"
-  out=$("$ex/reach_past_obstacle") || { echo "$out"; fail "the example exited $?"; }
+  out=$("$ex/reach_past_obstacle") || { rc=$?; echo "$out"; fail "the example exited $rc"; }
   echo "$out"
   grep -q '^REACHED .*CLEARANCE HELD$' <<<"$out" || fail "waypoint or clearance"
   ;;
@@ -72,6 +72,9 @@ systemd)
   # verify exits 0 on some warnings: none is accepted.
   if [[ -n $out ]]; then echo "$out"; fail "systemd-analyze verify printed warnings"; fi
   echo "systemd-analyze verify: both units clean"
+  # The receive buffers the shipped URLs ask for, where systemd-sysctl reads them.
+  conf=$prefix/lib/sysctl.d/60-ikinqp.conf
+  grep -q '^net.core.rmem_max = 4194304$' "$conf" || fail "$conf: net.core.rmem_max"
   ;;
 core)
   core=$WORK/core
@@ -82,7 +85,7 @@ core)
   ln -s "$(pkg-config --variable=pcfiledir ccd)/ccd.pc" "$pc/ccd.pc"
   # A fresh cache (the objects stay): every lookup runs, and the check below sees them all.
   rm -f "$core/CMakeCache.txt"
-  PKG_CONFIG_LIBDIR=$pc PKG_CONFIG_PATH= "$CMAKE" -S "$SOURCE_DIR" -B "$core" \
+  PKG_CONFIG_LIBDIR=$pc PKG_CONFIG_PATH='' "$CMAKE" -S "$SOURCE_DIR" -B "$core" \
     -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" "${launcher[@]}" \
     -DIKINQP_BUILD_DAEMON=OFF -DIKINQP_BUILD_SIM=OFF -DIKINQP_BUILD_TOOLS=OFF \
     -DIKINQP_BUILD_BENCH=OFF -DIKINQP_BUILD_EXAMPLES=OFF -DIKINQP_BUILD_TESTS=ON \
@@ -98,7 +101,7 @@ core)
     grep -q "^    CMAKE_DISABLE_FIND_PACKAGE_$p\$" "$core.configure.log" ||
       fail "the core-only configure called find_package($p)"
   done
-  PKG_CONFIG_LIBDIR=$pc PKG_CONFIG_PATH= "$CMAKE" --build "$core" -j2 >"$core.build.log" 2>&1 ||
+  PKG_CONFIG_LIBDIR=$pc PKG_CONFIG_PATH='' "$CMAKE" --build "$core" -j2 >"$core.build.log" 2>&1 ||
     { tail -50 "$core.build.log"; fail "core-only build"; }
   for t in ikinqp-daemon ikinqp-sim ikinqp-report; do
     if find "$core" -name "$t" -type f | grep -q .; then fail "$t built in the core-only tree"; fi

@@ -27,18 +27,18 @@ run_lockstep() {
     $obs add 4 sphere 0.02 --at 0.0 -0.2 1.25 && $obs attach 4 left Bracelet_Link && sleep 0.3 &&
     $obs remove 3 && sleep 0.3 && $obs remove 4"
   "$netns" --timeout 200 \
-    --service "exec chrt -f 5 lcm-logger -q -f --lcm-url='$url' $log" \
-    --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/sim/ikinqp-sim --config $config --lockstep --lcm-url '$url'\"" \
-    --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/daemon/ikinqp-daemon --config $config --lockstep --lcm-url '$url'\"" \
+    --log "$url" "$log" \
+    --service "$bin/sim/ikinqp-sim --config $config --lockstep --lcm-url '$url'" \
+    --service "$bin/daemon/ikinqp-daemon --config $config --lockstep --lcm-url '$url'" \
     -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 3000 --timeout 180 \
     -- bash -c "$driver"
 }
 
 run_realtime() {
   "$netns" --timeout 200 \
-    --service "exec chrt -f 5 lcm-logger -q -f --lcm-url='$url' $log" \
-    --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/sim/ikinqp-sim --config $config --realtime --lcm-url '$url'\"" \
-    --service "exec bash -c \"sleep 0.5; exec nice -n 10 $bin/daemon/ikinqp-daemon --config $config --lcm-url '$url'\"" \
+    --log "$url" "$log" \
+    --service "$bin/sim/ikinqp-sim --config $config --realtime --lcm-url '$url'" \
+    --service "$bin/daemon/ikinqp-daemon --config $config --lcm-url '$url'" \
     -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 3000 --timeout 180 \
     -- "$bin/tools/ikinqp-waypoints" --config "$config" --lcm-url "$url" --count 4 --duration 2.5
 }
@@ -46,7 +46,6 @@ run_realtime() {
 attempt() {
   rm -f "$log"
   "run_$mode" > "$dir/$mode.run.txt" 2>&1 || { cat "$dir/$mode.run.txt"; return 2; }
-  sleep 0.5  # lcm-logger flushes every 100 ms
   "$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --out "$dir/$mode.replay.lcmlog" \
     2>&1 | tee "$dir/$mode.replay.txt"
   return "${PIPESTATUS[0]}"

@@ -12,12 +12,11 @@ id=7 radius=0.05 from="0.5 -0.3 0.8" to="0.5 0.3 0.8" speed=0.5 passes=2 rate=50
 rm -f "$log"
 # shellcheck disable=SC2086  # the positions split into their coordinates
 "$netns" --timeout 150 \
+  --log "$url" "$log" \
   --service "$sim --config $config --lockstep --lcm-url '$url'" \
   --service "$daemon --config $config --lockstep --lcm-url '$url'" \
-  --service "exec lcm-logger -q -f --lcm-url='$url' $log" \
   -- "$wait_cycles" --lcm-url "$url" --cycles 4000 --timeout 120 \
   -- "$obstacles" --config "$config" --lcm-url "$url" \
   sweep $id $radius --from $from --to $to --speed $speed --rate $rate --passes $passes
-sleep 0.5  # lcm-logger flushes every 100 ms; netns-run has stopped it by now
 # shellcheck disable=SC2086
 "$check" "$log" "$config" $id $from $to $speed $passes $rate
