@@ -393,6 +393,8 @@ int sim_kill(const Setup& s) {
 
 // ---- 2. the daemon killed and restarted
 
+constexpr double kRestSpeed = 0.02;  // max |qd| / v_max at rest
+
 int daemon_kill(const Setup& s) {
   Checks c;
   lcm::LCM lcm(monitor_url(s.url));
@@ -427,9 +429,18 @@ int daemon_kill(const Setup& s) {
   c.expect(held && lag <= s.sc.sim.command_timeout + 0.005,
            "the sim held " + num(lag) + " s after the last COMMAND (timeout " +
                num(s.sc.sim.command_timeout) + " s + 5 ms)");
-  m.spin(0.5);
-  std::printf("restart_driver: 0.5 s into the hold: max |qd| %.4f rad/s\n", st.max_speed);
-  c.expect(st.max_speed < 0.02, "the arms did not come to rest while the sim held");
+  // At rest from 0.5 s into the hold, in sim time (a loaded machine slows the sim), over a window
+  // of 0.1 s (one STATE could be an oscillation's turning point).
+  const auto rate = static_cast<std::int64_t>(s.sc.sim.physics_rate);
+  const std::int64_t rest_from = st.hold_step + rate / 2, rest_to = rest_from + rate / 10;
+  m.spin(10.0, [&] { return st.last_step >= rest_to; });
+  const double rest = st.worst_speed_in(rest_from, rest_to);
+  std::int64_t heard = 0;
+  for (std::int64_t k = rest_from; k <= rest_to && k < std::ssize(st.heard); ++k)
+    heard += st.heard[k];
+  c.expect(heard > (rest_to - rest_from) / 2, "the monitor missed most STATEs of the rest window");
+  std::printf("restart_driver: 0.5-0.6 s of sim time into the hold: max |qd|/v_max %.4f\n", rest);
+  c.expect(held && rest < kRestSpeed, "the arms did not come to rest 0.5 s into the hold");
 
   const int epoch = m.daemon_epochs();
   std::optional<ikinqp::command_t> first;
