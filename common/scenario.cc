@@ -307,6 +307,23 @@ void read_controller(MapReader r, const Scenario& sc, ControllerConfig& c) {
   c.collision_deceleration =
       r.number("collision_deceleration", c.collision_deceleration,
                {.lo = 0.0, .hi = limits::kMaxAcceleration, .unit = "m/s^2", .note = "0 = off"});
+  // Smooth reference (issue 13): jerk-limited approach of limits and clearances.
+  c.jerk_limit = r.number("jerk_limit", c.jerk_limit,
+                          {.lo = 0.0,
+                           .hi = limits::kMaxJerk,
+                           .unit = "rad/s^3",
+                           .note = "0 = off; needs acceleration_limit > 0"});
+  c.collision_jerk = r.number("collision_jerk", c.collision_jerk,
+                              {.lo = 0.0,
+                               .hi = limits::kMaxJerk,
+                               .unit = "m/s^3",
+                               .note = "0 = off; needs jerk_limit and collision_deceleration > 0"});
+  if (c.jerk_limit > 0.0 && !(c.acceleration_limit > 0.0)) {
+    r.fail("jerk_limit", "needs acceleration_limit > 0");
+  }
+  if (c.collision_jerk > 0.0 && !(c.jerk_limit > 0.0 && c.collision_deceleration > 0.0)) {
+    r.fail("collision_jerk", "needs jerk_limit > 0 and collision_deceleration > 0");
+  }
   c.finite_difference_step =
       r.number("finite_difference_step", c.finite_difference_step,
                {.lo = limits::kMinDifferenceStep, .hi = limits::kMaxDifferenceStep, .unit = "rad"});
@@ -410,18 +427,45 @@ void read_daemon(MapReader r, double rate, DaemonConfig& d) {
   r.finish();
 }
 
+// One value per joint in both lists, and a servo the implicit step keeps stable.
+void read_servo_lists(const MapReader& r, const SimConfig& s) {
+  const std::size_t n = s.servo_stiffness.size();
+  if (n == 0 || n > static_cast<std::size_t>(limits::kMaxServoJoints)) {
+    r.fail("servo_stiffness", "expected 1 to " + std::to_string(limits::kMaxServoJoints) +
+                                  " values, got " + std::to_string(n));
+  }
+  if (s.servo_damping.size() != n) {
+    r.fail("servo_damping", "expected one value per servo_stiffness value (" + std::to_string(n) +
+                                "), got " + std::to_string(s.servo_damping.size()));
+  }
+  for (std::size_t j = 0; j < n; ++j) {
+    if (s.servo_stiffness[j] / s.physics_rate > s.servo_damping[j]) {
+      r.fail("servo_damping", "joint " + std::to_string(j + 1) + ": expected at least " +
+                                  "servo_stiffness / physics_rate = " +
+                                  format_number(s.servo_stiffness[j] / s.physics_rate) +
+                                  " N m s/rad (a stable step), got " +
+                                  format_number(s.servo_damping[j]));
+    }
+  }
+}
+
 void read_sim(MapReader r, double rate, SimConfig& s) {
   s.physics_rate =
       r.number("physics_rate", s.physics_rate,
                {.lo = rate, .hi = limits::kMaxPhysicsRate, .unit = "Hz", .note = ">= rate"});
-  s.bandwidth = r.number("bandwidth", s.bandwidth,
-                         {.lo = 0.0,
-                          .hi = limits::kMaxBandwidthStep * s.physics_rate,
-                          .unit = "rad/s",
-                          .lo_open = true,
-                          .note = format_number(limits::kMaxBandwidthStep) + " x physics_rate"});
-  s.damping_ratio = r.number("damping_ratio", s.damping_ratio,
-                             {.lo = 0.0, .hi = limits::kMaxDampingRatio, .lo_open = true});
+  const Range stiffness{.lo = 0.0,
+                        .hi = limits::kMaxServoStiffness,
+                        .unit = "N m/rad",
+                        .lo_open = true,
+                        .note = "MuJoCo Menagerie's Gen3 servo"};
+  const Range damping{.lo = 0.0,
+                      .hi = limits::kMaxServoDamping,
+                      .unit = "N m s/rad",
+                      .lo_open = true,
+                      .note = "MuJoCo Menagerie's Gen3 servo"};
+  if (r.has("servo_stiffness")) s.servo_stiffness = r.numbers("servo_stiffness", stiffness);
+  if (r.has("servo_damping")) s.servo_damping = r.numbers("servo_damping", damping);
+  read_servo_lists(r, s);
   s.command_timeout = r.number("command_timeout", s.command_timeout, timeout_range(rate));
   s.mass_scale = r.number("mass_scale", s.mass_scale,
                           {.lo = limits::kMinMassScale, .hi = limits::kMaxMassScale});

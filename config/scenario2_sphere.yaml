@@ -18,6 +18,8 @@ controller:
   xi: 100                       # velocity damper [1/s]; see README (witness switching)
   acceleration_limit: 10        # [rad/s^2]; joints also brake before their position limits
   collision_deceleration: 1     # [m/s^2]; pairs slow down before d_buff
+  jerk_limit: 100               # [rad/s^3]; smooth reference: limits approached jerk-limited
+  collision_jerk: 20            # [m/s^3]; and clearances likewise
   pose_gain_position: 10        # [1/s]
   pose_gain_orientation: 10     # [1/s]
   damping: 1.0e-3
@@ -28,7 +30,9 @@ lcm:
   url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 sim:
   physics_rate: 1000            # [Hz]
-  bandwidth: 50                 # computed-torque error dynamics [rad/s]
+  # joint servo (PD + computed-torque feed-forward), per joint: MuJoCo Menagerie's Gen3 gains
+  servo_stiffness: [2000, 2000, 2000, 2000, 500, 500, 500]  # [N m/rad]
+  servo_damping: [100, 100, 100, 100, 50, 50, 50]           # [N m s/rad]
   mass_scale: 1.05              # model mismatch: the sim 5 % heavier than its controller's model
   joint_friction: 0.01          # [N m] dry friction, unmodelled by the controller
   joint_damping: 0.05           # [N m s/rad] viscous damping, unmodelled

@@ -26,10 +26,10 @@ std::vector<ArmLayout> arm_layouts(const mjModel& m, const config::Scenario& sce
         if (m.actuator_trntype[k] == mjTRN_JOINT && m.actuator_trnid[2 * std::ptrdiff_t{k}] == j)
           actuator = k;
       }
-      if (actuator < 0) throw SetupError("MuJoCo model: joint '" + name + "' has no motor");
+      if (actuator < 0) throw SetupError("MuJoCo model: joint '" + name + "' has no servo");
       l.actuator.push_back(actuator);
-      l.effort.push_back(m.actuator_ctrllimited[actuator]
-                             ? m.actuator_ctrlrange[2 * actuator + 1]
+      l.effort.push_back(m.actuator_forcelimited[actuator]
+                             ? m.actuator_forcerange[2 * actuator + 1]
                              : std::numeric_limits<double>::infinity());
     }
     if (!a.q_init.empty() && a.q_init.size() != l.joints.size()) {

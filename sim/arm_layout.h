@@ -15,7 +15,7 @@ struct ArmLayout {
   std::vector<std::string> joints;  // URDF joint names, chain order
   std::vector<int> qpos;            // qpos address per joint
   std::vector<int> dof;             // qvel address per joint
-  std::vector<int> actuator;        // motor per joint
+  std::vector<int> actuator;        // servo per joint
   std::vector<double> effort;       // |tau| limit per joint [N m]; infinity when the URDF has none
   int dofs() const { return static_cast<int>(joints.size()); }
 };

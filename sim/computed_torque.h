@@ -1,10 +1,13 @@
-// Computed-torque control: tau = M(q) (qdd_ref + Kd (qd_ref - qd) + Kp (q_ref - q)) + bias(q, qd),
+// The sim's joint servo, made like the real arm's: per joint a PD on the error (stiffness kp
+// [N m/rad], damping kd [N m s/rad]) plus the computed-torque feed-forward
+//   tau = M(q) qdd_ref + bias(q, qd) + kp (q_ref - q) + kd (qd_ref - qd),
 // clamped to the effort limits. M and bias come from a nominal model of its own (URDF inertias,
 // no mass scale, no friction or damping): the plant's mismatch then shows as tracking error, as it
 // would on hardware, instead of being cancelled by a controller that knows the plant exactly.
-// Like a joint drive, it never accelerates a joint beyond its velocity limit: the commanded
-// acceleration is capped so the speed approaches the limit with time constant kVelocityLimitTime,
-// whatever error it is catching up.
+//
+// The PD's -kp q - kd qd is the plant's actuator bias (mjcf_builder.cc), so MuJoCo integrates
+// the damping implicitly and clamps the sum to the effort limit; this class computes the rest,
+// the actuator input ctrl = feed-forward + kp q_ref + kd qd_ref.
 #pragma once
 
 #include <vector>
@@ -13,38 +16,31 @@
 
 namespace ikinqp::sim {
 
-struct ComputedTorqueGains {
-  double bandwidth = 30.0;     // natural frequency of the error dynamics [rad/s]
-  double damping_ratio = 1.0;  // [-]
+struct ServoGains {
+  std::vector<double> stiffness;  // kp per dof [N m/rad]
+  std::vector<double> damping;    // kd per dof [N m s/rad]
 };
 
 class ComputedTorque {
  public:
-  // `nominal`: arms only, joints only of hinge/slide type (nq == nv). `effort`: |tau| limit per
-  // dof [N m] (or [N] for slides), infinity for none; `velocity`: |qd| limit per dof [rad/s],
-  // infinity for none (empty: none at all).
-  ComputedTorque(ModelPtr nominal, ComputedTorqueGains gains, std::vector<double> effort,
-                 std::vector<double> velocity = {});
-  static constexpr double kVelocityLimitTime = 0.01;  // [s]
+  // `nominal`: arms only, joints only of hinge/slide type (nq == nv); gains sized like its dofs.
+  ComputedTorque(ModelPtr nominal, ServoGains gains);
 
   int dofs() const { return nv_; }
-  double kp() const { return kp_; }  // [1/s^2]
-  double kd() const { return kd_; }  // [1/s]
+  const ServoGains& gains() const { return gains_; }
 
   // All vectors are indexed by dof (size dofs()): q [rad], qd [rad/s], references likewise and
-  // qdd_ref [rad/s^2]; tau [N m] is written.
+  // qdd_ref [rad/s^2]; the actuator inputs ctrl [N m] are written.
   void compute(const double* q, const double* qd, const std::vector<double>& q_ref,
                const std::vector<double>& qd_ref, const std::vector<double>& qdd_ref,
-               std::vector<double>& tau);
+               std::vector<double>& ctrl);
 
  private:
   ModelPtr model_;
   DataPtr data_;
   int nv_;
-  double kp_, kd_;
-  std::vector<double> effort_;
-  std::vector<double> velocity_;
-  std::vector<mjtNum> mass_, accel_;  // dense M (nv x nv), commanded acceleration
+  ServoGains gains_;
+  std::vector<mjtNum> mass_;  // dense M (nv x nv)
 };
 
 }  // namespace ikinqp::sim

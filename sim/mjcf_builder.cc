@@ -106,7 +106,7 @@ class Builder {
     // Inertias come from the URDF only: the capsules are collision geometry, not mass.
     out_ << "  <compiler angle=\"radian\" inertiafromgeom=\"false\"/>\n";
     out_ << "  <option timestep=\"" << num(1.0 / sim.physics_rate)
-         << "\" gravity=\"0 0 -9.81\" integrator=\"Euler\">\n";
+         << "\" gravity=\"0 0 -9.81\" integrator=\"implicit\">\n";
     // Parent-child pairs are excluded explicitly below; MuJoCo's own parent filter would also
     // drop every contact between the world and a link whose parent is welded to it.
     out_ << "    <flag filterparent=\"disable\"" << (opt_.plant ? "" : " contact=\"disable\"")
@@ -179,6 +179,7 @@ class Builder {
     chain_ = chain_joints(model, a.root_link, a.tip_link);
     arm_name_ = a.name;
     arm_index_ = index;
+    joint_index_ = 0;
     shapes_.clear();
     for (const config::LinkShape& ls : a.collision.shapes) shapes_[ls.link].push_back(&ls.shape);
     body(*root, "    ", &a.base, nullptr);
@@ -274,14 +275,28 @@ class Builder {
       out_ << " damping=\"" << num(damping) << "\" frictionloss=\"" << num(friction) << "\"";
     }
     out_ << "/>\n";
-    const double effort = j.limits ? j.limits->effort : 0.0;
-    actuators_ << "    <motor name=\"" << escape(name) << "\" joint=\"" << escape(name)
-               << "\" gear=\"1\"";
+    servo(name, j.limits ? j.limits->effort : 0.0, where);
+  }
+
+  // The joint servo: force = ctrl - kp q - kd qd, clamped to the effort limit, where the sim puts
+  // the feed-forward and kp q_ref + kd qd_ref into ctrl (JointServo). As a bias of the actuator
+  // the damping is integrated implicitly: stable on the wrists' small inertia at 1 kHz, as the
+  // drive's own fast inner loop is.
+  void servo(const std::string& name, double effort, const std::string& where) {
+    const std::vector<double>& kp = sc_.sim.servo_stiffness;
+    const std::vector<double>& kd = sc_.sim.servo_damping;
+    if (joint_index_ >= static_cast<int>(std::min(kp.size(), kd.size()))) {
+      throw SetupError(where + ": sim.servo_stiffness and sim.servo_damping give " +
+                       std::to_string(std::min(kp.size(), kd.size())) +
+                       " joints, the arm has more");
+    }
+    const std::size_t i = static_cast<std::size_t>(joint_index_++);
+    actuators_ << "    <general name=\"" << escape(name) << "\" joint=\"" << escape(name)
+               << "\" gainprm=\"1\" biastype=\"affine\" biasprm=\"0 " << num(-kp[i]) << " "
+               << num(-kd[i]) << "\" ctrllimited=\"false\"";
     if (effort > 0.0) {
-      actuators_ << " ctrllimited=\"true\" ctrlrange=\"" << num(-effort) << " " << num(effort)
+      actuators_ << " forcelimited=\"true\" forcerange=\"" << num(-effort) << " " << num(effort)
                  << "\"";
-    } else {
-      actuators_ << " ctrllimited=\"false\"";
     }
     actuators_ << "/>\n";
   }
@@ -311,6 +326,7 @@ class Builder {
   std::ostringstream out_, excludes_, actuators_;
   std::string where_, arm_name_;
   int arm_index_ = 0;
+  int joint_index_ = 0;  // movable joints of the arm so far: the servo gains' index
   std::set<std::string> chain_;
   std::map<std::string, std::vector<const Shape*>> shapes_;
 };

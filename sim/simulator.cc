@@ -46,18 +46,19 @@ Simulator::Simulator(const config::Scenario& scenario, int obstacle_slots) : sce
   layouts_ = arm_layouts(*plant_, scenario_);
 
   const int nv = plant_->nv;
-  std::vector<double> effort(nv);
+  ServoGains gains{std::vector<double>(nv), std::vector<double>(nv)};
   q_ref_.assign(nv, 0.0);
   qd_ref_.assign(nv, 0.0);
   qdd_ref_.assign(nv, 0.0);
-  tau_.assign(nv, 0.0);
+  ctrl_.assign(nv, 0.0);
   v_max_.assign(nv, std::numeric_limits<double>::infinity());
   const std::vector<protocol::ArmInfo> infos = protocol::arm_infos(scenario_);
   for (std::size_t k = 0; k < layouts_.size(); ++k) {
     const ArmLayout& l = layouts_[k];
     const std::vector<double>& q0 = scenario_.arms[k].q_init;
     for (int j = 0; j < l.dofs(); ++j) {
-      effort[l.dof[j]] = l.effort[j];
+      gains.stiffness[l.dof[j]] = scenario_.sim.servo_stiffness[static_cast<std::size_t>(j)];
+      gains.damping[l.dof[j]] = scenario_.sim.servo_damping[static_cast<std::size_t>(j)];
       v_max_[l.dof[j]] = infos[k].v_max[static_cast<std::size_t>(j)];
       const double q = q0.empty() ? 0.0 : q0[j];
       data_->qpos[l.qpos[j]] = q;
@@ -68,10 +69,7 @@ Simulator::Simulator(const config::Scenario& scenario, int obstacle_slots) : sce
   target_qd_ = qd_ref_;
   target_qdd_ = qdd_ref_;
   catch_up_.assign(nv, 0.0);
-  control_ = std::make_unique<ComputedTorque>(
-      std::move(nominal_model),
-      ComputedTorqueGains{scenario_.sim.bandwidth, scenario_.sim.damping_ratio}, std::move(effort),
-      v_max_);
+  control_ = std::make_unique<ComputedTorque>(std::move(nominal_model), std::move(gains));
   obstacles_ = std::make_unique<ObstaclePool>(plant_.get(), data_.get(), arm_names(scenario_));
   contacts_ = std::make_unique<ContactMonitor>(*plant_, arm_names(scenario_));
 
@@ -126,9 +124,9 @@ void Simulator::step() {
     std::fill(target_qdd_.begin(), target_qdd_.end(), 0.0);
   }
   follow_target(m->opt.timestep);
-  control_->compute(d->qpos, d->qvel, q_ref_, qd_ref_, qdd_ref_, tau_);
+  control_->compute(d->qpos, d->qvel, q_ref_, qd_ref_, qdd_ref_, ctrl_);
   for (const ArmLayout& l : layouts_) {
-    for (int j = 0; j < l.dofs(); ++j) d->ctrl[l.actuator[j]] = tau_[l.dof[j]];
+    for (int j = 0; j < l.dofs(); ++j) d->ctrl[l.actuator[j]] = ctrl_[l.dof[j]];
   }
   mj_step2(m, d);
   obstacles_->advance(m->opt.timestep);
@@ -178,7 +176,7 @@ void Simulator::update_state() {
     for (int j = 0; j < l.dofs(); ++j) {
       s.q[j] = d->qpos[l.qpos[j]];
       s.qd[j] = d->qvel[l.dof[j]];
-      s.tau[j] = tau_[l.dof[j]];
+      s.tau[j] = d->actuator_force[l.actuator[j]];  // the servo's torque, effort-clamped
     }
   }
   contacts_->scan(*d, *obstacles_, state_.contacts);

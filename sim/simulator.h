@@ -1,6 +1,6 @@
-// The simulated robot cell: the plant model of every arm, the computed-torque controller tracking
-// the latest command, runtime obstacles and the contact witness. No LCM, no clock: the caller
-// steps.
+// The simulated robot cell: the plant model of every arm, the joint servo (PD + computed torque)
+// tracking the latest command, runtime obstacles and the contact witness. No LCM, no clock: the
+// caller steps.
 #pragma once
 
 #include <cstdint>
@@ -59,7 +59,7 @@ class Simulator {
   // empty when taken.
   std::string apply(const Command& command);
 
-  // One physics step of timestep() [s] under computed-torque control.
+  // One physics step of timestep() [s] under the joint servo.
   void step();
 
   const SimState& state() const { return state_; }
@@ -84,7 +84,7 @@ class Simulator {
   std::unique_ptr<ComputedTorque> control_;
   std::unique_ptr<ObstaclePool> obstacles_;
   std::unique_ptr<ContactMonitor> contacts_;
-  std::vector<double> q_ref_, qd_ref_, qdd_ref_, tau_;     // applied reference, per dof
+  std::vector<double> q_ref_, qd_ref_, qdd_ref_, ctrl_;    // applied reference, servo input
   std::vector<double> target_q_, target_qd_, target_qdd_;  // the last command, per dof
   std::vector<double> v_max_;                              // URDF velocity limits [rad/s]
   std::vector<double> catch_up_;  // reference speed while approaching a far command [rad/s]

@@ -79,8 +79,11 @@ struct DaemonConfig {
 
 struct SimConfig {
   double physics_rate = 1000.0;  // [Hz]
-  double bandwidth = 30.0;       // computed-torque error dynamics: natural frequency [rad/s]
-  double damping_ratio = 1.0;    // and damping ratio
+  // Joint servo of every arm, one value per joint in chain order (arms with more joints are
+  // refused): a PD on the joint error plus the computed-torque feed-forward. The defaults are
+  // MuJoCo Menagerie's Gen3 position servos (joints 1-4, then the wrist's 5-7).
+  std::vector<double> servo_stiffness = {2000, 2000, 2000, 2000, 500, 500, 500};  // [N m/rad]
+  std::vector<double> servo_damping = {100, 100, 100, 100, 50, 50, 50};           // [N m s/rad]
   double command_timeout = 0.1;  // no COMMAND for this long: hold position [s]
   double mass_scale = 1.0;       // model mismatch: sim masses and inertias times this
   double joint_friction = 0.0;   // model mismatch: dry friction per joint [N m]

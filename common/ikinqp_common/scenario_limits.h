@@ -37,6 +37,8 @@ inline constexpr double kMaxSlackWeight = 1e12;
 // acceleration_limit [rad/s^2] and collision_deceleration [m/s^2]: far beyond any arm; larger
 // ones lose the braking curves (a (sqrt(dt^2/4 + 2 gap/a) - dt/2)) to rounding.
 inline constexpr double kMaxAcceleration = 1e4;
+// jerk_limit [rad/s^3] and collision_jerk [m/s^3]: a step of kMaxAcceleration in 10 us.
+inline constexpr double kMaxJerk = 1e9;
 // finite_difference_step [rad]: below, rounding swamps the difference; above, it is no gradient.
 inline constexpr double kMinDifferenceStep = 1e-9;
 inline constexpr double kMaxDifferenceStep = 1e-2;
@@ -50,10 +52,12 @@ inline constexpr double kMaxTimeout = 1.0;
 // daemon.sender_handover [s]: from state_timeout to a minute (a restart takes seconds).
 inline constexpr double kMaxSenderHandover = 60.0;
 
-// Sim. bandwidth x time step <= 0.1 and damping_ratio <= 5 keep the discrete computed-torque
-// loop stable (2 zeta bandwidth dt <= 1).
-inline constexpr double kMaxBandwidthStep = 0.1;
-inline constexpr double kMaxDampingRatio = 5.0;
+// Sim joint servo: no stiffer than MuJoCo Menagerie's Gen3 servos (the real arm's), per joint.
+// The damping is integrated implicitly, so any inertia is stable when stiffness x time step <=
+// damping (the error then decays by at most that fraction per step, never overshooting).
+inline constexpr double kMaxServoStiffness = 2000.0;  // [N m/rad]
+inline constexpr double kMaxServoDamping = 100.0;     // [N m s/rad]
+inline constexpr int kMaxServoJoints = 16;            // values per list (protocol's joints)
 inline constexpr double kMinMassScale = 0.1;
 inline constexpr double kMaxMassScale = 10.0;
 // Model mismatch terms, beyond the torque of any arm joint the sim stands in for.

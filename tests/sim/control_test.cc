@@ -1,4 +1,5 @@
-// Computed-torque tracking on the mismatched plant of the shipped scenarios.
+// The joint servo (PD + computed-torque feed-forward) on the mismatched plant of the shipped
+// scenarios.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -33,9 +34,9 @@ double hold_error(const config::Scenario& sc) {
   EXPECT_EQ(sim.state().command_cycle, steps - 1);
   EXPECT_NEAR(sim.state().time, 5.0, 1e-9);
   std::printf(
-      "[ hold %s ] bandwidth %.0f rad/s, mass scale %.2f, friction %.2f N m, damping "
+      "[ hold %s ] kp joint 2 %.0f N m/rad, mass scale %.2f, friction %.2f N m, damping "
       "%.2f N m s/rad: worst joint error over 5 s %.4f mrad\n",
-      sc.name.c_str(), sc.sim.bandwidth, sc.sim.mass_scale, sc.sim.joint_friction,
+      sc.name.c_str(), sc.sim.servo_stiffness[1], sc.sim.mass_scale, sc.sim.joint_friction,
       sc.sim.joint_damping, 1e3 * worst);
   return worst;
 }
@@ -43,18 +44,17 @@ double hold_error(const config::Scenario& sc) {
 class Hold : public ::testing::TestWithParam<const char*> {};
 
 // The shipped mismatch (5 % heavier plant than the controller's model) leaves a steady error
-// e = M^-1 (g_plant - g_nominal) / bandwidth^2: at the default 30 rad/s that is 0.89 mrad on
-// joint 4 at home, so 0.5 mrad needs a bandwidth of at least 40 rad/s. Both are pinned here.
+// e = (g_plant - g_nominal) / kp per joint, about 0.1 mrad on joint 2 at home with 2000 N m/rad.
 TEST_P(Hold, WithinHalfMilliradianAgainstGravityFor5s) {
-  const config::Scenario sc = scenario(GetParam());  // the shipped mismatch and bandwidth
+  const config::Scenario sc = scenario(GetParam());  // the shipped mismatch and gains
   EXPECT_LT(hold_error(sc), 0.5e-3);
 }
 
-// The mismatch sag goes as 1 / bandwidth^2: the shipped 50 rad/s is what keeps it under 0.5 mrad.
-TEST_P(Hold, SagGrowsAtLowerBandwidth) {
+// The mismatch sag goes as 1 / kp: a quarter of the stiffness gives about four times the error.
+TEST_P(Hold, SagGrowsAtLowerStiffness) {
   config::Scenario sc = scenario(GetParam());
   const double shipped = hold_error(sc);
-  sc.sim.bandwidth = 30.0;
+  for (double& kp : sc.sim.servo_stiffness) kp /= 4.0;
   EXPECT_GT(hold_error(sc), 2.0 * shipped);
 }
 
@@ -71,14 +71,14 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, Hold,
 // q_init + 0.3 rad (1 - cos(2 pi 0.5 Hz t)) on every joint, with analytic velocity and
 // acceleration, starting at rest; the error is against the reference at the state's time.
 // Returns the paper's measure averaged over joints: |mean| + std of the error [rad].
-double track_error(const config::Scenario& sc, double* joints_1_to_4) {
+double track_error(const config::Scenario& sc, double* joints_1_to_4, double* peak_effort_use) {
   Simulator sim(sc);
   const std::vector<double>& q0 = sc.arms[0].q_init;
   const double amplitude = 0.3, w = 2.0 * std::numbers::pi * 0.5;
   const int steps = static_cast<int>(std::lround(10.0 / sim.timestep()));
   const std::size_t n = q0.size();
   std::vector<double> sum(n, 0.0), sum2(n, 0.0);
-  double worst = 0.0, peak_tau = 0.0;
+  double worst = 0.0, peak_tau = 0.0, peak_use = 0.0;
   for (int i = 0; i < steps; ++i) {
     const double tc = i * sim.timestep();  // the command holds over this step
     Command c;
@@ -99,13 +99,14 @@ double track_error(const config::Scenario& sc, double* joints_1_to_4) {
       sum2[j] += e * e;
       worst = std::max(worst, std::abs(e));
       peak_tau = std::max(peak_tau, std::abs(sim.state().arms[0].tau[j]));
+      peak_use = std::max(peak_use, std::abs(sim.state().arms[0].tau[j]) / sim.arms()[0].effort[j]);
     }
   }
   double metric = 0.0, first = 0.0;
   std::printf(
-      "[ track ] bandwidth %.0f rad/s, 0.3 rad 0.5 Hz (1 - cos) on every joint for 10 s; |mean| + "
-      "std per joint [mrad]:",
-      sc.sim.bandwidth);
+      "[ track ] kp joint 2 %.0f N m/rad, 0.3 rad 0.5 Hz (1 - cos) on every joint for 10 s; "
+      "|mean| + std per joint [mrad]:",
+      sc.sim.servo_stiffness[1]);
   for (std::size_t j = 0; j < n; ++j) {
     const double mean = sum[j] / steps;
     const double sd = std::sqrt(std::max(0.0, sum2[j] / steps - mean * mean));
@@ -118,25 +119,28 @@ double track_error(const config::Scenario& sc, double* joints_1_to_4) {
       "|tau| %.2f N m\n",
       1e3 * metric, 1e3 * first, 1e3 * worst, peak_tau);
   *joints_1_to_4 = first;
+  *peak_effort_use = peak_use;
   return metric;
 }
 
-// The wrist joints carry little inertia, so the mass-scaled PD (gain M Kp) is soft there and
-// the 0.05 N m friction of the shipped mismatch dominates their error.
+// Menagerie's servo gains with the feed-forward of the nominal model: the wrists are as stiff
+// as the real arm's, so friction no longer dominates their error; the torque stays within the
+// URDF effort limits (the actuators clamp it, and this motion does not need the clamp).
 TEST(Track, SinusoidOnEveryJoint) {
-  double big = 0.0;
-  const double all = track_error(scenario("scenario1_floor"), &big);
-  EXPECT_LT(big, 5e-3);
-  EXPECT_LT(all, 40e-3);
+  double big = 0.0, use = 0.0;
+  const double all = track_error(scenario("scenario1_floor"), &big, &use);
+  EXPECT_LT(big, 1e-3);
+  EXPECT_LT(all, 1e-3);
+  EXPECT_LE(use, 1.0);
 }
 
-TEST(Track, SinusoidAtBandwidth50) {
+// Softer servos track worse: the PD, not only the feed-forward, carries the mismatch.
+TEST(Track, SofterServoTracksWorse) {
   config::Scenario sc = scenario("scenario1_floor");
-  sc.sim.bandwidth = 50.0;
-  double big = 0.0;
-  const double all = track_error(sc, &big);
-  EXPECT_LT(big, 2e-3);
-  EXPECT_LT(all, 15e-3);
+  double big = 0.0, use = 0.0;
+  const double shipped = track_error(sc, &big, &use);
+  for (double& kp : sc.sim.servo_stiffness) kp /= 10.0;
+  EXPECT_GT(track_error(sc, &big, &use), 2.0 * shipped);
 }
 
 TEST(Track, NearlyExactWithoutMismatch) {
@@ -144,8 +148,8 @@ TEST(Track, NearlyExactWithoutMismatch) {
   sc.sim.mass_scale = 1.0;
   sc.sim.joint_friction = 0.0;
   sc.sim.joint_damping = 0.0;
-  double big = 0.0;
-  EXPECT_LT(track_error(sc, &big), 0.5e-3);
+  double big = 0.0, use = 0.0;
+  EXPECT_LT(track_error(sc, &big, &use), 0.5e-3);
 }
 
 TEST(Hold, StaleCommandHoldsTheLastReference) {

@@ -34,6 +34,29 @@ TEST(Model, OneModelForAllArmsPrefixedByName) {
   EXPECT_DOUBLE_EQ(layouts[0].effort[6], 9.0);
 }
 
+// The joint servo: Menagerie's Gen3 gains as the actuators' affine bias (-kp q - kd qd), its
+// force clamped to the URDF effort limit, its damping integrated implicitly.
+TEST(Model, ServoGainsFromTheScenarioAndEffortLimitsFromTheUrdf) {
+  config::Scenario sc = scenario("scenario1_floor");
+  ModelPtr m = compile_mjcf(build_mjcf(sc, {}), sc.path);
+  EXPECT_EQ(m->opt.integrator, mjINT_IMPLICIT);
+  const std::vector<ArmLayout> layouts = arm_layouts(*m, sc);
+  const double kp[] = {2000, 2000, 2000, 2000, 500, 500, 500};
+  const double kd[] = {100, 100, 100, 100, 50, 50, 50};
+  for (int j = 0; j < 7; ++j) {
+    const int a = layouts[0].actuator[static_cast<std::size_t>(j)];
+    EXPECT_EQ(m->actuator_biastype[a], mjBIAS_AFFINE);
+    EXPECT_DOUBLE_EQ(m->actuator_gainprm[mjNGAIN * a], 1.0);
+    EXPECT_DOUBLE_EQ(m->actuator_biasprm[mjNBIAS * a + 1], -kp[j]) << "joint " << j + 1;
+    EXPECT_DOUBLE_EQ(m->actuator_biasprm[mjNBIAS * a + 2], -kd[j]) << "joint " << j + 1;
+    EXPECT_TRUE(m->actuator_forcelimited[a]);
+    EXPECT_DOUBLE_EQ(m->actuator_forcerange[2 * a + 1], j < 4 ? 39.0 : 9.0);
+    EXPECT_FALSE(m->actuator_ctrllimited[a]);
+  }
+  sc.sim.servo_stiffness.resize(6);
+  EXPECT_THROW(build_mjcf(sc, {}), SetupError);  // fewer gains than joints
+}
+
 TEST(Model, BasesAtScenarioPoseAndJointsFromUrdf) {
   const config::Scenario sc = scenario("scenario3_two_arms");
   ModelPtr m = compile_mjcf(build_mjcf(sc, {}), sc.path);
