@@ -25,6 +25,73 @@ double braking_speed(double a, double gap, double dt) noexcept {
   return a * (std::sqrt(0.25 * dt * dt + 2.0 * gap / a) - 0.5 * dt);
 }
 
+// Smooth reference: a time-optimal stop under a jerk and a deceleration bound.
+struct Brake {
+  double jerk;          // [rad/s^3] or [m/s^3]
+  double deceleration;  // [rad/s^2] or [m/s^2]
+};
+
+// The discrete cycles brake a little later than the continuous profile: it uses this share of
+// the jerk bound.
+constexpr double kBrakeShare = 0.8;
+constexpr int kBisections = 24;
+// A pair's braking profile uses this share of what the joints' bounds can do to its distance.
+constexpr double kRowShare = 0.5;
+
+// Distance covered toward a limit from speed v and acceleration a (both positive toward it)
+// until rest: jerk -j to the peak deceleration (at most b.deceleration, held if needed), then +j
+// to zero acceleration as the speed reaches zero.
+double stopping_distance(double v, double a, Brake b) noexcept {
+  const double j = b.jerk;
+  if (v <= 0.0) {
+    if (a <= 0.0 || v + 0.5 * a * a / j <= 0.0) return 0.0;
+    v += 0.5 * a * a / j;  // the speed it peaks at while a ramps down; the way there is ~0
+    a = 0.0;
+  }
+  if (a < 0.0 && 0.5 * a * a / j >= v) {  // ramping a back up to 0 already stops it
+    const double t = (-a - std::sqrt(std::fmax(a * a - 2.0 * j * v, 0.0))) / j;
+    return v * t + 0.5 * a * t * t + j * t * t * t / 6.0;
+  }
+  double peak = std::sqrt(0.5 * a * a + j * v);
+  double hold = 0.0;  // time at the peak deceleration [s]
+  if (peak > b.deceleration) {
+    peak = b.deceleration;
+    a = std::fmax(a, -peak);
+    hold = (v + (0.5 * a * a - peak * peak) / j) / peak;
+  }
+  const double phases[3][2] = {{-j, (a + peak) / j}, {0.0, std::fmax(hold, 0.0)}, {j, peak / j}};
+  double x = 0.0;
+  for (const auto& [jerk, t] : phases) {
+    x += v * t + 0.5 * a * t * t + jerk * t * t * t / 6.0;
+    v += a * t + 0.5 * jerk * t * t;
+    a += jerk * t;
+  }
+  return x;
+}
+
+// Largest speed toward vmax after which the acceleration (v - v0) / dt can still ramp down to 0 by
+// the jerk bound j before the speed passes vmax: v + max(a, 0)^2 / (2 j) <= vmax.
+double ramp_speed(double v0, double vmax, double j, double dt) noexcept {
+  if (!(v0 < vmax)) return vmax;
+  const double h = j * dt * dt;
+  return v0 + h * (std::sqrt(1.0 + 2.0 * (vmax - v0) / h) - 1.0);
+}
+
+// Largest speed in [lo, hi] after which a stop within gap is still possible (the cycle moves
+// v dt at acceleration (v - v0) / dt first); -inf when not even lo is.
+double stoppable_speed(double lo, double hi, double v0, double gap, Brake b, double dt) noexcept {
+  const auto excess = [&](double v) {
+    return v * dt + stopping_distance(v, (v - v0) / dt, b) - gap;
+  };
+  if (excess(hi) <= 0.0) return hi;
+  if (excess(lo) > 0.0) return -kInf;
+  for (int k = 0; k < kBisections; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (excess(mid) <= 0.0 ? lo : hi) = mid;
+  }
+  return lo;
+}
+
 }  // namespace
 
 const char* to_string(CycleOutcome outcome) noexcept {
@@ -58,6 +125,18 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   }
   if (!(settings.d_infl > settings.d_buff) || settings.d_buff < 0.0) {
     throw std::invalid_argument("controller: need 0 <= d_buff < d_infl");
+  }
+  if (settings.jerk_limit < 0.0 ||
+      (settings.jerk_limit > 0.0 && !(settings.acceleration_limit > 0.0))) {
+    throw std::invalid_argument(
+        "controller: jerk_limit must be 0 (off) or > 0 with acceleration_limit > 0");
+  }
+  if (settings.collision_jerk < 0.0 ||
+      (settings.collision_jerk > 0.0 &&
+       !(settings.jerk_limit > 0.0 && settings.collision_deceleration > 0.0))) {
+    throw std::invalid_argument(
+        "controller: collision_jerk must be 0 (off) or > 0 with jerk_limit and "
+        "collision_deceleration > 0");
   }
 
   CollisionWorldConfig world_config;
@@ -140,6 +219,7 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   v_prev_ = Eigen::VectorXd::Zero(n_);
   a_ = Eigen::VectorXd::Zero(n_);
   row_distance_ = Eigen::VectorXd::Constant(m, kInf);
+  lba_hard_ = Eigen::VectorXd::Constant(m, -kInf);
   lb_free_ = Eigen::VectorXd::Zero(n_);
   ub_free_ = Eigen::VectorXd::Zero(n_);
   qp_.clear_bounds();
@@ -359,13 +439,110 @@ void Controller::fill_collision_rows() noexcept {
     ubA[k] = kInf;
     ++stats_.collision_rows;
   }
+  lba_hard_ = lbA;
   stats_.pairs_checked = world_->pairs_checked();
+}
+
+// Per joint: within the hard window (qp_ holds it), |v - (v_prev + a dt)| <= j dt^2, and after
+// this cycle's step the acceleration can still ramp to zero before the velocity limit and the
+// joint can still stop before its position limits on jerk-limited profiles, so no limit is
+// approached with an acceleration step. A joint whose window this empties (after a relaxed
+// cycle, or a limit it cannot brake for in time) gets the window of a wider jerk bound, or its
+// hard one; returns how many did (the cycle is then flagged relaxed).
+int Controller::fill_smooth_bounds(double min_scale) noexcept {
+  auto lb = qp_.lb();
+  auto ub = qp_.ub();
+  int relaxed = 0;
+  for (const Arm& arm : arms_) {
+    for (int j = 0; j < arm.dof; ++j) {
+      const int i = arm.offset + j;
+      double used = 0.0;  // the scale whose window is used; 0: the hard window
+      for (const double scale : kJerkScales) {
+        if (scale < min_scale) continue;
+        double lo = lb[i];
+        double hi = ub[i];
+        if (smooth_window(arm, j, scale, lo, hi)) {
+          lb[i] = lo;
+          ub[i] = hi;
+          used = scale;
+          break;
+        }
+      }
+      if (used != 1.0) ++relaxed;
+    }
+  }
+  return relaxed;
+}
+
+// The smooth window of joint j of `arm` inside [lo, hi], with the jerk bound `scale` times
+// jerk_limit; false (lo, hi unchanged) when it is empty.
+bool Controller::smooth_window(const Arm& arm, int j, double scale, double& lo,
+                               double& hi) const noexcept {
+  const int i = arm.offset + j;
+  const double jerk = scale * settings_.jerk_limit;
+  const double dj = jerk * dt_ * dt_;
+  const double j_brake = kBrakeShare * jerk;
+  const double v0 = v_prev_[i];
+  const double ext = v0 + a_[i] * dt_;
+  const double vmax = arm.model->velocity_limit()[j];
+  double l = std::fmax(std::fmax(lo, ext - dj), -ramp_speed(-v0, vmax, j_brake, dt_));
+  double h = std::fmin(std::fmin(hi, ext + dj), ramp_speed(v0, vmax, j_brake, dt_));
+  if (l <= h && !arm.model->joint(j).continuous) {
+    const Brake brake{j_brake, settings_.acceleration_limit * 8.0 / 9.0};
+    h = stoppable_speed(l, h, v0, arm.model->q_max()[j] - q_[i], brake, dt_);
+    l = -stoppable_speed(-h, -l, -v0, q_[i] - arm.model->q_min()[j], brake, dt_);
+  }
+  if (!(l <= h)) return false;
+  lo = l;
+  hi = h;
+  return true;
+}
+
+// Rows of pairs outside the buffer: the closing speed is also one from which the pair can still
+// stop at d_buff on a profile of jerk collision_jerk and deceleration collision_deceleration.
+void Controller::fill_smooth_rows() noexcept {
+  if (!(settings_.collision_jerk > 0.0)) return;
+  auto A = qp_.A();
+  auto lbA = qp_.lbA();
+  for (int k = 0; k < world_->num_pairs(); ++k) {
+    const double gap = row_distance_[k] - settings_.d_buff;
+    if (row_distance_[k] == kInf || !(gap > 0.0)) continue;
+    // The joints' jerk and acceleration bounds move the distance by at most these times
+    // |grad d|_1: the profile asks for a share of that (a pair on a short lever brakes earlier).
+    const double lever = A.row(k).lpNorm<1>();  // [m/rad]
+    const Brake brake{
+        std::fmin(kBrakeShare * settings_.collision_jerk, kRowShare * settings_.jerk_limit * lever),
+        std::fmin(settings_.collision_deceleration,
+                  kRowShare * settings_.acceleration_limit * lever)};
+    if (!(brake.jerk > 0.0 && brake.deceleration > 0.0)) continue;
+    const PairState& p = world_->pair(k);
+    const double d_dot_obstacle = p.normal.dot(p.velocity_a - p.velocity_b);
+    const double closing = -(A.row(k).dot(v_prev_) + d_dot_obstacle);  // now [m/s]
+    const double hard = -lba_hard_[k] - d_dot_obstacle;                // allowed by the damper
+    const double lowest = std::fmin(closing, 0.0) - brake.deceleration * dt_;
+    if (!(lowest < hard)) continue;
+    const double s = stoppable_speed(lowest, hard, closing, gap, brake, dt_);
+
+    lbA[k] = -std::fmax(s, lowest) - d_dot_obstacle;
+  }
+}
+
+void Controller::use_hard_constraints() noexcept {
+  apply_acceleration_bounds(1.0);
+  qp_.lbA() = lba_hard_;
+  smooth_active_ = false;
 }
 
 void Controller::fill_qp() noexcept {
   fill_cost();
   fill_bounds();
   fill_collision_rows();
+  smooth_active_ = settings_.jerk_limit > 0.0;
+  smooth_joints_relaxed_ = 0;
+  if (smooth_active_) {
+    smooth_joints_relaxed_ = fill_smooth_bounds(1.0);
+    fill_smooth_rows();
+  }
 }
 
 void Controller::build() noexcept {
@@ -421,6 +598,7 @@ CycleOutcome Controller::update(const CycleInput& input) noexcept {
   stats_.outcome = CycleOutcome::kOk;
   stats_.reason = "";
   stats_.acceleration_scale = 1.0;
+  stats_.jerk_relaxed = false;
   if (!apply_tracking_policy(input)) solve_cycle(start);
   world_->advance_obstacles(dt_);  // where the obstacles will be at the next cycle
   ++stats_.cycle;
@@ -461,6 +639,36 @@ void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexce
   stats_.fallback_status = QpStatus::kOptimal;
   stats_.solve_time = solver_.result().solve_time;
   const CycleOutcome entry = stats_.outcome;  // kTrackingFault stays the cycle's outcome
+  if (settings_.jerk_limit > 0.0) {
+    // First the rows' braking profiles go (the jerk bound still holds), then the jerk bound is
+    // widened step by step (the acceleration jumps no more than the constraints make it), last
+    // only the hard constraints are left.
+    if (smooth_active_ && status != QpStatus::kOptimal) {
+      qp_.lbA() = lba_hard_;
+      status = solver_.solve(qp_);
+      stats_.solve_time += solver_.result().solve_time;
+    }
+    for (const double scale : kJerkScales) {
+      if (!smooth_active_ || status == QpStatus::kOptimal) break;
+      if (scale == 1.0 || seconds_since(start) > settings_.qp_max_time) continue;
+      apply_acceleration_bounds(1.0);
+      fill_smooth_bounds(scale);
+      smooth_joints_relaxed_ = n_;  // every joint's jerk bound is wider this cycle
+      status = solver_.solve(qp_);
+      stats_.solve_time += solver_.result().solve_time;
+    }
+    if (smooth_active_ && status != QpStatus::kOptimal) {
+      use_hard_constraints();
+      status = solver_.solve(qp_);
+      stats_.solve_time += solver_.result().solve_time;
+    }
+    stats_.jerk_relaxed = !smooth_active_ || smooth_joints_relaxed_ > 0;
+    if (stats_.jerk_relaxed) {
+      if (entry == CycleOutcome::kOk) stats_.outcome = CycleOutcome::kAccelerationRelaxed;
+      stats_.reason = smooth_active_ ? "jerk bound relaxed: widened this cycle"
+                                     : "jerk bound relaxed: solved with the hard constraints only";
+    }
+  }
   if (status != QpStatus::kOptimal && settings_.acceleration_limit > 0.0) {
     // Acceleration bounds go first: position and velocity limits and clearances never do. They
     // are widened step by step, so v jumps no more than the other constraints make it.

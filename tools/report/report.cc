@@ -3,12 +3,14 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
+#include <unordered_set>
 
 namespace ikinqp::report {
 
@@ -90,6 +92,26 @@ void for_each_jerk(const Log& log, double dt, Visit visit) {
       for (std::size_t j = 0; j < dof; ++j) visit(k, a, j, (n[j] - 2.0 * m[j] + p[j]) / (dt * dt));
     }
   }
+}
+
+// Summary's smooth_jerk_* and relaxed_cycles from the COMMAND series and the STATUS outcomes.
+void smooth_jerk(const Log& log, Summary& s) {
+  std::unordered_set<std::int64_t> relaxed;
+  for (const ikinqp::status_t& st : log.statuses) {
+    if (st.outcome == ikinqp::status_t::ACCELERATION_RELAXED) relaxed.insert(st.cycle);
+  }
+  s.relaxed_cycles = static_cast<std::int64_t>(relaxed.size());
+  std::vector<double> jerks;
+  for_each_jerk(log, s.command_period, [&](std::size_t k, std::size_t, std::size_t, double j) {
+    const std::int64_t c = log.commands[k].cycle;
+    if (relaxed.count(c) == 0 && relaxed.count(c + 1) == 0) jerks.push_back(std::abs(j));
+  });
+  s.smooth_jerk_samples = static_cast<std::int64_t>(jerks.size());
+  if (jerks.empty()) return;
+  const auto rank = static_cast<std::ptrdiff_t>(0.999 * static_cast<double>(jerks.size() - 1));
+  std::nth_element(jerks.begin(), jerks.begin() + rank, jerks.end());
+  s.smooth_jerk_p999 = jerks[static_cast<std::size_t>(rank)];
+  s.smooth_jerk_max = *std::max_element(jerks.begin(), jerks.end());
 }
 
 std::string fixed(double v, int digits) {
@@ -212,6 +234,7 @@ Summary summarize(const Log& log, const std::vector<JointLimits>& limits) {
       s.jerk_max = s.jerk_samples == 0 ? j : std::max(s.jerk_max, j);
       ++s.jerk_samples;
     });
+    smooth_jerk(log, s);
   }
 
   s.limits_known = !limits.empty();
@@ -269,6 +292,9 @@ std::string describe(const Summary& s) {
   o << "reference jerk (2nd difference of qd_ref at " << fixed(1e3 * s.command_period, 3) << " ms, "
     << s.jerk_samples << " samples): min " << fixed(s.jerk_min, 2) << ", max "
     << fixed(s.jerk_max, 2) << " rad/s^3\n";
+  o << "reference |jerk| outside relaxed cycles (" << s.smooth_jerk_samples << " samples; "
+    << s.relaxed_cycles << " cycles ACCELERATION_RELAXED): p99.9 " << fixed(s.smooth_jerk_p999, 2)
+    << ", max " << fixed(s.smooth_jerk_max, 2) << " rad/s^3\n";
   if (!s.limits_known) {
     o << "joint limits: not checked (no --config)\n";
   } else {

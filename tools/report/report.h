@@ -78,6 +78,11 @@ struct Summary {
   double command_period = 0.0;  // median COMMAND.utime step [s]
   std::int64_t jerk_samples = 0;
   double jerk_min = 0.0, jerk_max = 0.0;  // [rad/s^3]
+  // Smooth reference (issue 13): |jerk| outside cycles flagged ACCELERATION_RELAXED. The sample
+  // at k spans the accelerations of cycles k and k + 1: it is left out when either is flagged.
+  std::int64_t relaxed_cycles = 0;
+  std::int64_t smooth_jerk_samples = 0;
+  double smooth_jerk_p999 = 0.0, smooth_jerk_max = 0.0;  // [rad/s^3]
 
   bool limits_known = false;
   LimitCheck measured_limits;   // STATE.q
