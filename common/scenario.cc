@@ -307,22 +307,14 @@ void read_controller(MapReader r, const Scenario& sc, ControllerConfig& c) {
   c.collision_deceleration =
       r.number("collision_deceleration", c.collision_deceleration,
                {.lo = 0.0, .hi = limits::kMaxAcceleration, .unit = "m/s^2", .note = "0 = off"});
-  // Smooth reference (issue 13): jerk-limited approach of limits and clearances.
+  // Smooth reference (issue 13): jerk-limited approach of the joint limits.
   c.jerk_limit = r.number("jerk_limit", c.jerk_limit,
                           {.lo = 0.0,
                            .hi = limits::kMaxJerk,
                            .unit = "rad/s^3",
                            .note = "0 = off; needs acceleration_limit > 0"});
-  c.collision_jerk = r.number("collision_jerk", c.collision_jerk,
-                              {.lo = 0.0,
-                               .hi = limits::kMaxJerk,
-                               .unit = "m/s^3",
-                               .note = "0 = off; needs jerk_limit and collision_deceleration > 0"});
   if (c.jerk_limit > 0.0 && !(c.acceleration_limit > 0.0)) {
     r.fail("jerk_limit", "needs acceleration_limit > 0");
-  }
-  if (c.collision_jerk > 0.0 && !(c.jerk_limit > 0.0 && c.collision_deceleration > 0.0)) {
-    r.fail("collision_jerk", "needs jerk_limit > 0 and collision_deceleration > 0");
   }
   c.finite_difference_step =
       r.number("finite_difference_step", c.finite_difference_step,

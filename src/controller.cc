@@ -35,8 +35,10 @@ struct Brake {
 // the jerk bound.
 constexpr double kBrakeShare = 0.8;
 constexpr int kBisections = 24;
-// A pair's braking profile uses this share of what the joints' bounds can do to its distance.
-constexpr double kRowShare = 0.5;
+// The per-cycle change of acceleration is capped at this many times jerk_limit. Only a cap: the
+// profiles keep the jerk near jerk_limit, and a tight box on every joint would make the reference
+// a bang-bang of jerk about its optimum (the QP sees one cycle ahead).
+constexpr double kJerkCap = 20.0;
 
 // Distance covered toward a limit from speed v and acceleration a (both positive toward it)
 // until rest: jerk -j to the peak deceleration (at most b.deceleration, held if needed), then +j
@@ -131,13 +133,6 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
     throw std::invalid_argument(
         "controller: jerk_limit must be 0 (off) or > 0 with acceleration_limit > 0");
   }
-  if (settings.collision_jerk < 0.0 ||
-      (settings.collision_jerk > 0.0 &&
-       !(settings.jerk_limit > 0.0 && settings.collision_deceleration > 0.0))) {
-    throw std::invalid_argument(
-        "controller: collision_jerk must be 0 (off) or > 0 with jerk_limit and "
-        "collision_deceleration > 0");
-  }
 
   CollisionWorldConfig world_config;
   for (const ArmDescription& d : arms) {
@@ -219,7 +214,6 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   v_prev_ = Eigen::VectorXd::Zero(n_);
   a_ = Eigen::VectorXd::Zero(n_);
   row_distance_ = Eigen::VectorXd::Constant(m, kInf);
-  lba_hard_ = Eigen::VectorXd::Constant(m, -kInf);
   lb_free_ = Eigen::VectorXd::Zero(n_);
   ub_free_ = Eigen::VectorXd::Zero(n_);
   qp_.clear_bounds();
@@ -439,16 +433,15 @@ void Controller::fill_collision_rows() noexcept {
     ubA[k] = kInf;
     ++stats_.collision_rows;
   }
-  lba_hard_ = lbA;
   stats_.pairs_checked = world_->pairs_checked();
 }
 
-// Per joint: within the hard window (qp_ holds it), |v - (v_prev + a dt)| <= j dt^2, and after
-// this cycle's step the acceleration can still ramp to zero before the velocity limit and the
-// joint can still stop before its position limits on jerk-limited profiles, so no limit is
-// approached with an acceleration step. A joint whose window this empties (after a relaxed
-// cycle, or a limit it cannot brake for in time) gets the window of a wider jerk bound, or its
-// hard one; returns how many did (the cycle is then flagged relaxed).
+// Per joint: within the hard window (qp_ holds it), after this cycle's step the acceleration can
+// still ramp to zero before the velocity limit and the joint can still stop before its position
+// limits, on profiles of jerk jerk_limit, so no limit is approached with an acceleration step;
+// and the acceleration changes by at most kJerkCap jerk_limit dt. A joint whose window this
+// empties (after a relaxed cycle, or a limit it cannot brake for in time) gets the window of a
+// wider jerk bound, or its hard one; returns how many did (the cycle is then flagged relaxed).
 int Controller::fill_smooth_bounds(double min_scale) noexcept {
   auto lb = qp_.lb();
   auto ub = qp_.ub();
@@ -480,7 +473,7 @@ bool Controller::smooth_window(const Arm& arm, int j, double scale, double& lo,
                                double& hi) const noexcept {
   const int i = arm.offset + j;
   const double jerk = scale * settings_.jerk_limit;
-  const double dj = jerk * dt_ * dt_;
+  const double dj = kJerkCap * jerk * dt_ * dt_;
   const double j_brake = kBrakeShare * jerk;
   const double v0 = v_prev_[i];
   const double ext = v0 + a_[i] * dt_;
@@ -498,38 +491,8 @@ bool Controller::smooth_window(const Arm& arm, int j, double scale, double& lo,
   return true;
 }
 
-// Rows of pairs outside the buffer: the closing speed is also one from which the pair can still
-// stop at d_buff on a profile of jerk collision_jerk and deceleration collision_deceleration.
-void Controller::fill_smooth_rows() noexcept {
-  if (!(settings_.collision_jerk > 0.0)) return;
-  auto A = qp_.A();
-  auto lbA = qp_.lbA();
-  for (int k = 0; k < world_->num_pairs(); ++k) {
-    const double gap = row_distance_[k] - settings_.d_buff;
-    if (row_distance_[k] == kInf || !(gap > 0.0)) continue;
-    // The joints' jerk and acceleration bounds move the distance by at most these times
-    // |grad d|_1: the profile asks for a share of that (a pair on a short lever brakes earlier).
-    const double lever = A.row(k).lpNorm<1>();  // [m/rad]
-    const Brake brake{
-        std::fmin(kBrakeShare * settings_.collision_jerk, kRowShare * settings_.jerk_limit * lever),
-        std::fmin(settings_.collision_deceleration,
-                  kRowShare * settings_.acceleration_limit * lever)};
-    if (!(brake.jerk > 0.0 && brake.deceleration > 0.0)) continue;
-    const PairState& p = world_->pair(k);
-    const double d_dot_obstacle = p.normal.dot(p.velocity_a - p.velocity_b);
-    const double closing = -(A.row(k).dot(v_prev_) + d_dot_obstacle);  // now [m/s]
-    const double hard = -lba_hard_[k] - d_dot_obstacle;                // allowed by the damper
-    const double lowest = std::fmin(closing, 0.0) - brake.deceleration * dt_;
-    if (!(lowest < hard)) continue;
-    const double s = stoppable_speed(lowest, hard, closing, gap, brake, dt_);
-
-    lbA[k] = -std::fmax(s, lowest) - d_dot_obstacle;
-  }
-}
-
 void Controller::use_hard_constraints() noexcept {
   apply_acceleration_bounds(1.0);
-  qp_.lbA() = lba_hard_;
   smooth_active_ = false;
 }
 
@@ -541,7 +504,6 @@ void Controller::fill_qp() noexcept {
   smooth_joints_relaxed_ = 0;
   if (smooth_active_) {
     smooth_joints_relaxed_ = fill_smooth_bounds(1.0);
-    fill_smooth_rows();
   }
 }
 
@@ -640,14 +602,8 @@ void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexce
   stats_.solve_time = solver_.result().solve_time;
   const CycleOutcome entry = stats_.outcome;  // kTrackingFault stays the cycle's outcome
   if (settings_.jerk_limit > 0.0) {
-    // First the rows' braking profiles go (the jerk bound still holds), then the jerk bound is
-    // widened step by step (the acceleration jumps no more than the constraints make it), last
-    // only the hard constraints are left.
-    if (smooth_active_ && status != QpStatus::kOptimal) {
-      qp_.lbA() = lba_hard_;
-      status = solver_.solve(qp_);
-      stats_.solve_time += solver_.result().solve_time;
-    }
+    // The joints' profiles and cap are widened step by step (the acceleration jumps no more than
+    // the constraints make it), last only the hard constraints are left. Every step is flagged.
     for (const double scale : kJerkScales) {
       if (!smooth_active_ || status == QpStatus::kOptimal) break;
       if (scale == 1.0 || seconds_since(start) > settings_.qp_max_time) continue;

@@ -37,7 +37,7 @@ inline constexpr double kMaxSlackWeight = 1e12;
 // acceleration_limit [rad/s^2] and collision_deceleration [m/s^2]: far beyond any arm; larger
 // ones lose the braking curves (a (sqrt(dt^2/4 + 2 gap/a) - dt/2)) to rounding.
 inline constexpr double kMaxAcceleration = 1e4;
-// jerk_limit [rad/s^3] and collision_jerk [m/s^3]: a step of kMaxAcceleration in 10 us.
+// jerk_limit [rad/s^3]: a step of kMaxAcceleration in 10 us.
 inline constexpr double kMaxJerk = 1e9;
 // finite_difference_step [rad]: below, rounding swamps the difference; above, it is no gradient.
 inline constexpr double kMinDifferenceStep = 1e-9;

@@ -165,15 +165,14 @@ class Controller {
   static constexpr double kAccelerationScales[] = {2.0, 4.0, 8.0, 16.0,
                                                    std::numeric_limits<double>::infinity()};
   void fill_collision_rows() noexcept;
-  // Smooth reference (jerk_limit): bounds and rows of the jerk-limited layer, from the hard ones;
+  // Smooth reference (jerk_limit): bounds of the jerk-limited layer, from the hard ones;
   // returns the joints whose window needed a jerk bound wider than jerk_limit (min_scale times
   // it at least) or was empty (they keep their hard one).
   int fill_smooth_bounds(double min_scale) noexcept;
   bool smooth_window(const Arm& arm, int j, double scale, double& lo, double& hi) const noexcept;
   // Jerk bounds tried, in units of jerk_limit, for a joint whose smooth window is empty.
   static constexpr double kJerkScales[] = {1.0, 4.0, 16.0, 64.0};
-  void fill_smooth_rows() noexcept;
-  void use_hard_constraints() noexcept;  // qp_ back to the hard bounds and rows
+  void use_hard_constraints() noexcept;  // qp_ back to the hard bounds
   bool solve_softened() noexcept;
   void integrate(const Eigen::Ref<const Eigen::VectorXd>& v) noexcept;
 
@@ -192,8 +191,8 @@ class Controller {
   Eigen::VectorXd row_distance_;       // d of each candidate pair this cycle, +inf when not checked
   std::vector<std::string> pair_names_;
   CycleStats stats_;
-  // Smooth reference (jerk_limit): the hard row bounds, and whether qp_ holds the smooth layer.
-  Eigen::VectorXd lba_hard_;
+  // Smooth reference (jerk_limit): whether qp_ holds the smooth bounds, and how many joints
+  // needed wider ones this cycle.
   bool smooth_active_ = false;
   int smooth_joints_relaxed_ = 0;
 };

@@ -49,13 +49,12 @@ struct ControllerSettings {
   TrackingPolicy tracking_policy = TrackingPolicy::kResync;
   std::string dump_qp;  // adapters append every QP to this file; empty = off
 
-  // Smooth reference (issue 13): the reference acceleration changes by at most jerk_limit dt per
-  // cycle, and limits and clearances are approached on jerk-limited braking profiles, so it does
-  // not jump when one engages. Cycles where this cannot hold with the hard constraints are solved
-  // without it and flagged kAccelerationRelaxed. 0 = off.
-  double jerk_limit = 0.0;      // [rad/s^3] per joint; needs acceleration_limit > 0
-  double collision_jerk = 0.0;  // [m/s^3] of a pair's distance; needs jerk_limit and
-                                // collision_deceleration > 0
+  // Smooth reference (issue 13): velocity and position limits are approached on
+  // braking profiles of this jerk (the next state can always still stop), so the reference
+  // acceleration does not jump when one engages; its change per cycle is also capped at 20 times
+  // jerk_limit dt. Cycles where this cannot hold with the hard constraints are solved with wider
+  // profiles, or without them, and flagged kAccelerationRelaxed. 0 = off.
+  double jerk_limit = 0.0;  // [rad/s^3] per joint; needs acceleration_limit > 0
 
   // The paper's configuration: a row for every pair (no influence distance), finite-difference
   // gradients, no broad phase, cold starts, no acceleration or braking terms.
@@ -64,7 +63,6 @@ struct ControllerSettings {
     s.acceleration_limit = 0.0;
     s.collision_deceleration = 0.0;
     s.jerk_limit = 0.0;
-    s.collision_jerk = 0.0;
     s.gradient = GradientMode::kFiniteDifference;
     s.broad_phase = false;
     s.warm_start = false;

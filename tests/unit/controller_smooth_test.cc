@@ -1,6 +1,7 @@
-// The smooth reference (ControllerSettings::jerk_limit, collision_jerk): the reference
-// acceleration changes by at most jerk_limit dt per cycle when a joint limit or a collision row
-// engages, except in cycles flagged relaxed, and the hard constraints still hold.
+// The smooth reference (ControllerSettings::jerk_limit): a joint limit engages without a jump of
+// the reference acceleration (its braking profile has jerk jerk_limit), a collision row engages
+// with the acceleration's change per cycle within the cap (20 jerk_limit dt), except in cycles
+// flagged relaxed, and the hard constraints still hold.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -19,7 +20,8 @@ using testing::scenario;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 struct Motion {
-  double peak_jerk = 0.0;  // max |a_k - a_{k-1}| / dt over cycles not flagged relaxed [rad/s^3]
+  double peak_jerk = 0.0;  // max |a_k - a_{k-1}| / dt over cycles not flagged relaxed, from
+                           // cycle `from` on [rad/s^3]
   int relaxed = 0;         // cycles flagged relaxed
   int cycles = 0;
   double closest_to_limit = kInf;  // of joint 4 to its lower limit [rad]
@@ -30,7 +32,7 @@ struct Motion {
 // Runs `cycles` updates, calling `before(k)` ahead of each; the jerk of cycle k is the change of
 // the reference acceleration it made, known from a() alone (the oracle needs no internals).
 template <typename Before>
-Motion run(Controller& c, int cycles, Before before) {
+Motion run(Controller& c, int cycles, int from, Before before) {
   Motion r;
   Eigen::VectorXd a_prev = c.a();
   for (int k = 0; k < cycles; ++k) {
@@ -46,7 +48,7 @@ Motion run(Controller& c, int cycles, Before before) {
     } else {
       EXPECT_FALSE(s.jerk_relaxed) << "cycle " << k;
       EXPECT_EQ(s.outcome, CycleOutcome::kOk) << "cycle " << k << ": " << s.reason;
-      r.peak_jerk = std::max(r.peak_jerk, jerk);
+      if (k >= from) r.peak_jerk = std::max(r.peak_jerk, jerk);
     }
     r.min_distance = std::min(r.min_distance, s.min_distance);
     const ArmModel& m = c.arm_model(0);
@@ -66,7 +68,6 @@ Motion run(Controller& c, int cycles, Before before) {
 config::Scenario joint_into_limit(double jerk_limit) {
   config::Scenario sc = scenario("scenario1_floor");
   sc.controller.jerk_limit = jerk_limit;
-  if (jerk_limit == 0.0) sc.controller.collision_jerk = 0.0;
   sc.controller.posture = 10.0;
   sc.controller.posture_gain = 5.0;
   sc.arms[0].q_posture = sc.arms[0].q_init;
@@ -77,10 +78,12 @@ config::Scenario joint_into_limit(double jerk_limit) {
   return sc;
 }
 
+// The pull starts as a step of the cost at cycle 0 (capped, not a constraint): measured from
+// cycle 10 on, when the joint runs at its velocity limit and then brakes for its position limit.
 TEST(ControllerSmooth, JointDrivenIntoItsLimitRampsItsAcceleration) {
   const config::Scenario sc = joint_into_limit(100.0);
   auto c = controller(sc);
-  const Motion r = run(*c, 4000, [](int) {});
+  const Motion r = run(*c, 4000, 10, [](int) {});
   std::printf(
       "joint into limit, jerk_limit 100: peak |jerk| %.2f rad/s^3, %d of %d relaxed, "
       "closest %.4f rad\n",
@@ -95,17 +98,16 @@ TEST(ControllerSmooth, JointDrivenIntoItsLimitRampsItsAcceleration) {
 // removes; shows the check above can fail).
 TEST(ControllerSmooth, WithoutTheBoundTheLimitEngagesWithAJump) {
   auto c = controller(joint_into_limit(0.0));
-  const Motion r = run(*c, 4000, [](int) {});
+  const Motion r = run(*c, 4000, 10, [](int) {});
   std::printf("joint into limit, no jerk limit: peak |jerk| %.1f rad/s^3\n", r.peak_jerk);
   EXPECT_TRUE(r.limits_held);
   EXPECT_GT(r.peak_jerk, 1000.0);
 }
 
-// A static sphere in the tip's path to a waypoint: the pair's row engages smoothly.
-Motion approach_obstacle(double jerk_limit, double collision_jerk, double* closest_obstacle) {
+// A static sphere in the tip's path to a waypoint: the pair's row engages within the cap.
+Motion approach_obstacle(double jerk_limit, double* closest_obstacle) {
   config::Scenario sc = scenario("scenario1_floor");
   sc.controller.jerk_limit = jerk_limit;
-  sc.controller.collision_jerk = collision_jerk;
   auto c = controller(sc);
   const Eigen::Vector3d start = c->tip_pose(0).translation();
   Waypoint w;
@@ -120,7 +122,7 @@ Motion approach_obstacle(double jerk_limit, double collision_jerk, double* close
                                               Eigen::Vector3d::Zero(), id),
             ObstacleStatus::kOk);
   *closest_obstacle = kInf;
-  return run(*c, 4000, [&](int) {
+  return run(*c, 4000, 0, [&](int) {
     for (int p = 0; p < c->collision_world().num_pairs(); ++p) {
       const PairState& ps = c->collision_world().pair(p);
       if (ps.within_influence && ps.body_b.kind == BodyKind::kObstacle) {
@@ -132,27 +134,24 @@ Motion approach_obstacle(double jerk_limit, double collision_jerk, double* close
 
 TEST(ControllerSmooth, ObstacleApproachedWithTheJerkBound) {
   double closest = kInf;
-  const Motion r = approach_obstacle(100.0, 20.0, &closest);
+  const Motion r = approach_obstacle(100.0, &closest);
   std::printf("obstacle approach: peak |jerk| %.2f rad/s^3, %d of %d relaxed, closest %.4f m\n",
               r.peak_jerk, r.relaxed, r.cycles, closest);
   EXPECT_TRUE(r.limits_held);
   EXPECT_GE(r.min_distance, 0.02 - 1e-3);
-  EXPECT_LT(closest, 0.03);  // the row did engage
-  EXPECT_LE(r.peak_jerk, 100.0 * (1.0 + 1e-6));
-  // 0.4 m in 2 s straight at the sphere: the rows' braking profiles do not always anticipate
-  // the pair (their model of the distance ignores the gradient's change), so some cycles widen
-  // the jerk bound; they are flagged, and few.
-  EXPECT_LE(r.relaxed, r.cycles / 20);
+  EXPECT_LT(closest, 0.03);                             // the row did engage
+  EXPECT_LE(r.peak_jerk, 20.0 * 100.0 * (1.0 + 1e-6));  // the cap
+  EXPECT_LE(r.relaxed, r.cycles / 100);
 }
 
 TEST(ControllerSmooth, WithoutTheBoundTheObstacleRowEngagesWithAJump) {
   double closest = kInf;
-  const Motion r = approach_obstacle(0.0, 0.0, &closest);
+  const Motion r = approach_obstacle(0.0, &closest);
   std::printf("obstacle approach, no jerk limit: peak |jerk| %.1f rad/s^3, closest %.4f m\n",
               r.peak_jerk, closest);
   EXPECT_GE(r.min_distance, 0.02 - 1e-3);
   EXPECT_LT(closest, 0.03);
-  EXPECT_GT(r.peak_jerk, 1000.0);
+  EXPECT_GT(r.peak_jerk, 2000.0);
 }
 
 TEST(ControllerSmooth, SettingsAreChecked) {
@@ -160,9 +159,8 @@ TEST(ControllerSmooth, SettingsAreChecked) {
   sc.controller.acceleration_limit = 0.0;
   sc.controller.jerk_limit = 100.0;
   EXPECT_THROW(config::make_controller(sc), std::invalid_argument);
-  sc = scenario("scenario1_floor");
-  sc.controller.jerk_limit = 0.0;
-  sc.controller.collision_jerk = 20.0;
+  sc.controller.acceleration_limit = 10.0;
+  sc.controller.jerk_limit = -1.0;
   EXPECT_THROW(config::make_controller(sc), std::invalid_argument);
 }
 

@@ -97,7 +97,6 @@ TEST(Controller, BoundsFromPositionVelocityAndAccelerationLimits) {
   config::Scenario sc = scenario("scenario1_floor");
   sc.controller.acceleration_limit = 50.0;  // [rad/s^2]: 0.05 rad/s per cycle
   sc.controller.jerk_limit = 0.0;           // the hard bounds (controller_smooth_test: the jerk's)
-  sc.controller.collision_jerk = 0.0;
   auto c = controller(sc);
   Eigen::VectorXd q = config::initial_configuration(sc);
   q[1] = 2.41 - 2e-4;  // joint 2: 0.2 mrad below its upper limit
@@ -119,9 +118,7 @@ TEST(Controller, BoundsFromPositionVelocityAndAccelerationLimits) {
 }
 
 TEST(Controller, FarPairsHaveInfiniteBoundsNearPairsTheDamperRow) {
-  config::Scenario sc = scenario("scenario2_sphere");
-  sc.controller.jerk_limit = 0.0;  // the hard rows (controller_smooth_test: the braking profile)
-  sc.controller.collision_jerk = 0.0;
+  const config::Scenario sc = scenario("scenario2_sphere");
   auto c = controller(sc);
   c->build();
   const QpProblem& qp = c->qp();
