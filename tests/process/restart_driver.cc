@@ -38,7 +38,7 @@ using S = ikinqp::status_t;
 constexpr double kSameQ = 1e-3;  // [rad] q_ref equal to the measured q (the resync's)
 // Measured joint speed over the URDF limit allowed. The daemon's qd_ref never exceeds the limit
 // and the sim's applied reference never moves faster, but STATE.qd is what the computed-torque
-// servo makes of it (50 rad/s bandwidth, a 5 % heavier plant, friction): it lags the reference
+// servo makes of it (joint PD + feed-forward, 5 % heavier plant, friction): it lags the reference
 // and overshoots its speed a little when it catches up. Lockstep runs here peak at 1.048.
 constexpr double kSpeedMargin = 1.05;
 constexpr std::int64_t kFakeFirstStep = 1'000'000'000;  // never a step of the real sim

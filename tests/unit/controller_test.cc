@@ -459,6 +459,7 @@ TEST(Controller, PaperModeGivesTheSameMotion) {
   config::Scenario sc = scenario("scenario3_two_arms");
   sc.controller.acceleration_limit = 0.0;  // terms the paper does not have
   sc.controller.collision_deceleration = 0.0;
+  sc.controller.jerk_limit = 0.0;
   auto fast = controller(sc);
   sc.controller = ControllerSettings::paper_mode(sc.controller);
   auto paper = controller(sc);
