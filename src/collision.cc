@@ -1,5 +1,6 @@
 #include "ikinqp/collision.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -34,17 +35,26 @@ const char* obstacle_status_name(ObstacleStatus status) noexcept {
       return "attached";
     case ObstacleStatus::kBadShape:
       return "bad shape";
+    case ObstacleStatus::kBadSet:
+      return "bad set";
   }
   return "unknown";
 }
 
 CollisionWorld::CollisionWorld(CollisionWorldConfig config)
-    : d_infl_(config.influence_distance), broad_phase_(config.broad_phase) {
-  if (config.obstacle_capacity < 0) {
-    throw std::invalid_argument("CollisionWorld: negative obstacle capacity");
+    : cell_(config.grid_cell),
+      set_capacity_(config.obstacle_set_capacity),
+      d_infl_(config.influence_distance),
+      broad_phase_(config.broad_phase) {
+  if (config.obstacle_capacity < 0 || config.obstacle_sets < 0 ||
+      config.obstacle_set_capacity < 0 || config.pair_capacity < 0) {
+    throw std::invalid_argument("CollisionWorld: negative obstacle, set or pair capacity");
   }
   if (!(config.influence_distance >= 0.0)) {
     throw std::invalid_argument("CollisionWorld: influence distance must be >= 0 [m]");
+  }
+  if (!(config.grid_cell > 0.0) || !std::isfinite(config.grid_cell)) {
+    throw std::invalid_argument("CollisionWorld: grid cell must be > 0 [m]");
   }
   // Excluded link pairs per arm, as indices.
   std::vector<std::vector<std::pair<int, int>>> excluded(config.arms.size());
@@ -68,6 +78,7 @@ CollisionWorld::CollisionWorld(CollisionWorldConfig config)
       o.body = {BodyKind::kArmLink, static_cast<int>(i), link(name), -1};
       o.local = shape;
       o.radius = bounding_radius(shape);
+      if (m.link_depth(o.body.link) > 0) link_objects_.push_back(static_cast<int>(objects_.size()));
       objects_.push_back(o);
     }
     for (const auto& [x, y] : spec.excluded) excluded[i].emplace_back(link(x), link(y));
@@ -102,48 +113,81 @@ CollisionWorld::CollisionWorld(CollisionWorldConfig config)
     o.body = {BodyKind::kObstacle, -1, -1, s};
     objects_.push_back(o);
   }
+  sets_.resize(static_cast<std::size_t>(config.obstacle_sets));
+  const auto set_slots = static_cast<std::size_t>(config.obstacle_sets) *
+                         static_cast<std::size_t>(config.obstacle_set_capacity);
+  set_shapes_.resize(set_slots);
+  set_bounds_.assign(set_slots, Eigen::Vector4d::Zero());
 
-  // Static skip rules between arm/world objects; every pair with a slot is kept and decided at
-  // run time.
+  // Link-link and link-world pairs that can exist; obstacle pairs are decided at run time.
   auto is_excluded = [&](int arm, int la, int lb) {
     for (const auto& [x, y] : excluded[static_cast<std::size_t>(arm)]) {
       if ((x == la && y == lb) || (x == lb && y == la)) return true;
     }
     return false;
   };
-  const int n = static_cast<int>(objects_.size());
-  for (int a = 0; a < n; ++a) {
-    for (int b = a + 1; b < n; ++b) {
+  for (int a = 0; a < first_slot_object_; ++a) {
+    for (int b = a + 1; b < first_slot_object_; ++b) {
       const Object& oa = objects_[static_cast<std::size_t>(a)];
       const Object& ob = objects_[static_cast<std::size_t>(b)];
-      Pair p{a, b, b >= first_slot_object_, false};
-      if (!p.dynamic) {
-        if (oa.body.kind == BodyKind::kWorld) continue;  // world-world: nothing moves
-        const ArmModel& ma = arms_[static_cast<std::size_t>(oa.body.arm)].model;
-        const int da = ma.link_depth(oa.body.link);
-        if (ob.body.kind == BodyKind::kWorld) {
-          if (da == 0) continue;  // a base link against the world: both fixed
-        } else if (oa.body.arm == ob.body.arm) {
-          const int db = ma.link_depth(ob.body.link);
-          // Same rigid body or across one joint (parent-child): they meet at the joint.
-          if (std::abs(da - db) <= 1) continue;
-          if (is_excluded(oa.body.arm, oa.body.link, ob.body.link)) continue;
-        } else {
-          const int db =
-              arms_[static_cast<std::size_t>(ob.body.arm)].model.link_depth(ob.body.link);
-          if (da == 0 && db == 0) continue;  // two bases, both fixed in the world
-        }
-        p.active = true;
+      if (oa.body.kind == BodyKind::kWorld) continue;  // world-world: nothing moves
+      const ArmModel& ma = arms_[static_cast<std::size_t>(oa.body.arm)].model;
+      const int da = ma.link_depth(oa.body.link);
+      if (ob.body.kind == BodyKind::kWorld) {
+        if (da == 0) continue;  // a base link against the world: both fixed
+      } else if (oa.body.arm == ob.body.arm) {
+        const int db = ma.link_depth(ob.body.link);
+        // Same rigid body or across one joint (parent-child): they meet at the joint.
+        if (std::abs(da - db) <= 1) continue;
+        if (is_excluded(oa.body.arm, oa.body.link, ob.body.link)) continue;
+      } else {
+        const int db = arms_[static_cast<std::size_t>(ob.body.arm)].model.link_depth(ob.body.link);
+        if (da == 0 && db == 0) continue;  // two bases, both fixed in the world
       }
-      pairs_.push_back(p);
+      fixed_pairs_.push_back({a, b});
     }
   }
-  state_.resize(pairs_.size());
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    state_[k].body_a = objects_[static_cast<std::size_t>(pairs_[k].a)].body;
-    state_[k].body_b = objects_[static_cast<std::size_t>(pairs_[k].b)].body;
-    state_[k].active = pairs_[k].active;
-    state_[k].distance = kInf;
+  movers_.resize(link_objects_.size());
+
+  // Every pair that can exist, for the paper's mode: the fixed ones, links against every
+  // obstacle, single obstacles (attached) against everything.
+  const long long links = first_slot_object_ - static_cast<long long>(config.environment.size());
+  const long long singles = config.obstacle_capacity;
+  const long long all = static_cast<long long>(fixed_pairs_.size()) +
+                        links * (singles + static_cast<long long>(set_slots)) +
+                        singles * (static_cast<long long>(objects_.size()) +
+                                   static_cast<long long>(set_slots));
+  const long long capacity = config.pair_capacity == 0 ? all : config.pair_capacity;
+  if (capacity > 1 << 22) {
+    throw std::invalid_argument("CollisionWorld: " + std::to_string(capacity) +
+                                " pairs: too many to preallocate (lower the obstacle capacities)");
+  }
+  candidates_.resize(static_cast<std::size_t>(capacity));
+  state_.resize(static_cast<std::size_t>(capacity));
+  std::size_t table = 16;
+  while (table < 2 * static_cast<std::size_t>(capacity)) table *= 2;
+  key_.assign(table, 0);
+  key_index_.assign(table, -1);
+  key_distance_.assign(table, kInf);
+  key_stamp_.assign(table, 0);
+
+  // The grid holds obstacles up to cell / 2 in bounding radius; each link goes into every cell its
+  // segment's box, widened by its radius, d_infl and that radius, touches.
+  grid_margin_ = d_infl_ + 0.5 * cell_;
+  if (broad_phase_ && std::isfinite(d_infl_)) {
+    std::size_t entries = 0;
+    for (int o : link_objects_) {
+      const double reach = 2.0 * (objects_[static_cast<std::size_t>(o)].radius + grid_margin_);
+      const auto per_axis = static_cast<std::size_t>(std::floor(reach / cell_)) + 2;
+      entries += per_axis * per_axis * per_axis;
+    }
+    std::size_t buckets = 64;
+    while (buckets < 2 * entries) buckets *= 2;
+    grid_head_.assign(buckets, -1);
+    grid_stamp_.assign(buckets, 0);
+    grid_next_.assign(entries, -1);
+    grid_mover_.assign(entries, 0);
+    grid_cell_key_.assign(entries, 0);
   }
 }
 
@@ -161,44 +205,62 @@ int CollisionWorld::num_obstacles() const noexcept {
   return n;
 }
 
+int CollisionWorld::obstacle_set_size(int set) const noexcept {
+  if (set < 0 || set >= num_obstacle_sets()) return 0;
+  return sets_[static_cast<std::size_t>(set)].count;
+}
+
+Shape CollisionWorld::obstacle_set_shape(int set, int element) const noexcept {
+  return shape_of(set_object(set, element));
+}
+
 void CollisionWorld::mover(int object, int& arm, int& link, int& depth) const noexcept {
+  if (object >= static_cast<int>(objects_.size())) {  // a set primitive: fixed in the world
+    arm = link = -1;
+    depth = 0;
+    return;
+  }
   const BodyRef& b = objects_[static_cast<std::size_t>(object)].body;
   arm = b.arm;
   link = b.link;
   depth = arm >= 0 ? arms_[static_cast<std::size_t>(arm)].model.link_depth(link) : 0;
 }
 
-void CollisionWorld::refresh_activity() noexcept {
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    Pair& p = pairs_[k];
-    if (!p.dynamic) continue;
-    bool active = true;
-    for (int o : {p.a, p.b}) {
-      const BodyRef& b = objects_[static_cast<std::size_t>(o)].body;
-      if (b.kind == BodyKind::kObstacle && !slots_[static_cast<std::size_t>(b.index)].used) {
-        active = false;
-      }
-    }
-    int arm_a = 0, link_a = 0, depth_a = 0, arm_b = 0, link_b = 0, depth_b = 0;
-    mover(p.a, arm_a, link_a, depth_a);
-    mover(p.b, arm_b, link_b, depth_b);
-    // No joint moves either body: the distance cannot be influenced (zero gradient).
-    if (depth_a == 0 && depth_b == 0) active = false;
-    // Same arm: skip the carrying link and its neighbours.
-    if (arm_a >= 0 && arm_a == arm_b && std::abs(depth_a - depth_b) <= 1) active = false;
-    p.active = active;
-    state_[k].active = active;
-    state_[k].body_a = objects_[static_cast<std::size_t>(p.a)].body;
-    state_[k].body_b = objects_[static_cast<std::size_t>(p.b)].body;
-    if (!active) {
-      state_[k].within_influence = false;
-      state_[k].distance = kInf;
+// A pair with a single obstacle exists while its slot is used, some joint moves one body, and
+// the two are not on one link or across one joint of the same arm.
+bool CollisionWorld::pair_exists(int a, int b) const noexcept {
+  for (int o : {a, b}) {
+    if (o >= static_cast<int>(objects_.size())) continue;
+    const BodyRef& body = objects_[static_cast<std::size_t>(o)].body;
+    if (body.kind == BodyKind::kObstacle && !slots_[static_cast<std::size_t>(body.index)].used) {
+      return false;
     }
   }
+  int arm_a = 0, link_a = 0, depth_a = 0, arm_b = 0, link_b = 0, depth_b = 0;
+  mover(a, arm_a, link_a, depth_a);
+  mover(b, arm_b, link_b, depth_b);
+  if (depth_a == 0 && depth_b == 0) return false;  // zero gradient: nothing can change d
+  return !(arm_a >= 0 && arm_a == arm_b && std::abs(depth_a - depth_b) <= 1);
 }
 
 void CollisionWorld::place_object(Object& o, const Eigen::Isometry3d& body) const noexcept {
   o.world = world_shape(o.local, body);
+}
+
+Shape CollisionWorld::shape_of(int object) const noexcept {
+  const int first_set = static_cast<int>(objects_.size());
+  if (object < first_set) return objects_[static_cast<std::size_t>(object)].world;
+  const int set = (object - first_set) / set_capacity_;
+  Shape s = set_shapes_[static_cast<std::size_t>(object - first_set)];
+  s.pose.translation() += sets_[static_cast<std::size_t>(set)].offset;
+  return s;
+}
+
+BodyRef CollisionWorld::body_of(int object) const noexcept {
+  const int first_set = static_cast<int>(objects_.size());
+  if (object < first_set) return objects_[static_cast<std::size_t>(object)].body;
+  const int i = object - first_set;
+  return {BodyKind::kObstacleSet, -1, -1, i / set_capacity_, i % set_capacity_};
 }
 
 ObstacleStatus CollisionWorld::add_obstacle(const Shape& shape, const Eigen::Isometry3d& pose,
@@ -219,7 +281,6 @@ ObstacleStatus CollisionWorld::add_obstacle(const Shape& shape, const Eigen::Iso
     o.radius = bounding_radius(shape);
     place_object(o, pose);
     id = slot.generation * static_cast<int>(slots_.size()) + static_cast<int>(s);
-    refresh_activity();
     return ObstacleStatus::kOk;
   }
   return ObstacleStatus::kFull;
@@ -239,6 +300,28 @@ ObstacleStatus CollisionWorld::move_obstacle(int id, const Eigen::Isometry3d& po
   return ObstacleStatus::kOk;
 }
 
+ObstacleStatus CollisionWorld::set_obstacle_set(int set, std::span<const Shape> shapes,
+                                                const Eigen::Vector3d& velocity) noexcept {
+  if (set < 0 || set >= num_obstacle_sets() ||
+      shapes.size() > static_cast<std::size_t>(set_capacity_)) {
+    return ObstacleStatus::kBadSet;
+  }
+  if (!velocity.allFinite()) return ObstacleStatus::kBadShape;
+  for (const Shape& s : shapes) {
+    if (!valid_shape(s)) return ObstacleStatus::kBadShape;
+  }
+  ObstacleSet& os = sets_[static_cast<std::size_t>(set)];
+  const auto first = static_cast<std::size_t>(set) * static_cast<std::size_t>(set_capacity_);
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    set_shapes_[first + i] = shapes[i];
+    set_bounds_[first + i] << shapes[i].pose.translation(), bounding_radius(shapes[i]);
+  }
+  os.count = static_cast<int>(shapes.size());
+  os.velocity = velocity;
+  os.offset.setZero();
+  return ObstacleStatus::kOk;
+}
+
 void CollisionWorld::advance_obstacles(double dt) noexcept {
   for (int s = 0; s < static_cast<int>(slots_.size()); ++s) {
     Slot& slot = slots_[static_cast<std::size_t>(s)];
@@ -247,6 +330,7 @@ void CollisionWorld::advance_obstacles(double dt) noexcept {
     slot.pose.translation() += slot.velocity * dt;
     place_object(o, slot.pose);
   }
+  for (ObstacleSet& os : sets_) os.offset += os.velocity * dt;
 }
 
 ObstacleStatus CollisionWorld::remove_obstacle(int id) noexcept {
@@ -254,7 +338,6 @@ ObstacleStatus CollisionWorld::remove_obstacle(int id) noexcept {
   if (s < 0) return ObstacleStatus::kUnknownId;
   slots_[static_cast<std::size_t>(s)].used = false;
   objects_[static_cast<std::size_t>(slot_object(s))].body = {BodyKind::kObstacle, -1, -1, s};
-  refresh_activity();
   return ObstacleStatus::kOk;
 }
 
@@ -274,7 +357,6 @@ ObstacleStatus CollisionWorld::attach_obstacle(int id, int arm, int link) noexce
   slot.velocity.setZero();  // it moves with the link: the Jacobian carries its velocity
   o.body.arm = arm;
   o.body.link = link;
-  refresh_activity();
   return ObstacleStatus::kOk;
 }
 
@@ -291,7 +373,6 @@ ObstacleStatus CollisionWorld::detach_obstacle(int id) noexcept {
   o.body.arm = -1;
   o.body.link = -1;
   place_object(o, slot.pose);
-  refresh_activity();
   return ObstacleStatus::kOk;
 }
 
@@ -311,54 +392,299 @@ void CollisionWorld::update(std::span<const ArmData> data) noexcept {
       place_object(o, link);
     }
   }
-  checked_ = 0;
-  for (int k = 0; k < num_pairs(); ++k) evaluate(k);
+  for (std::size_t m = 0; m < link_objects_.size(); ++m) {
+    const Object& o = objects_[static_cast<std::size_t>(link_objects_[m])];
+    Mover& mv = movers_[m];
+    mv.object = link_objects_[m];
+    if (o.world.type == ShapeType::kCapsule) {
+      const Eigen::Vector3d half = o.world.pose.linear().col(2) * o.world.half_length;
+      mv.p0 = o.world.pose.translation() - half;
+      mv.axis = 2.0 * half;
+      mv.radius = o.world.radius;
+    } else {
+      mv.p0 = o.world.pose.translation();
+      mv.axis.setZero();
+      mv.radius = o.radius;
+    }
+  }
+  num_candidates_ = 0;
+  heap_ = false;
+  dropped_ = 0;
+  collect_fixed_pairs();
+  collect_attached_pairs();
+  collect_obstacle_pairs();
+  num_state_ = num_candidates_;
+  for (int k = 0; k < num_state_; ++k) {
+    evaluate(candidates_[static_cast<std::size_t>(k)], state_[static_cast<std::size_t>(k)]);
+  }
+  link_previous();
 }
 
-void CollisionWorld::evaluate(int k) noexcept {
-  const Pair& p = pairs_[static_cast<std::size_t>(k)];
-  PairState& st = state_[static_cast<std::size_t>(k)];
+void CollisionWorld::offer(int a, int b, double lower) noexcept {
+  const auto farther = [](const Candidate& x, const Candidate& y) { return x.lower < y.lower; };
+  if (num_candidates_ < static_cast<int>(candidates_.size())) {
+    candidates_[static_cast<std::size_t>(num_candidates_++)] = {lower, a, b};
+    return;
+  }
+  ++dropped_;
+  if (candidates_.empty()) return;
+  if (!heap_) {
+    std::make_heap(candidates_.begin(), candidates_.end(), farther);
+    heap_ = true;
+  }
+  if (!(lower < candidates_.front().lower)) return;
+  std::pop_heap(candidates_.begin(), candidates_.end(), farther);
+  candidates_.back() = {lower, a, b};
+  std::push_heap(candidates_.begin(), candidates_.end(), farther);
+}
+
+double CollisionWorld::lower_bound(int ia, int ib) const noexcept {
+  if (!broad_phase_) return -kInf;
+  const Shape a = shape_of(ia);
+  const Shape b = shape_of(ib);
+  const bool ha = a.type == ShapeType::kHalfSpace, hb = b.type == ShapeType::kHalfSpace;
+  const auto radius = [this](int o, const Shape& s) {
+    return o < static_cast<int>(objects_.size()) ? objects_[static_cast<std::size_t>(o)].radius
+                                                 : bounding_radius(s);
+  };
+  if (ha || hb) {
+    // Exact for the bounding sphere of the other shape.
+    if (ha && hb) return -kInf;
+    const Shape& h = ha ? a : b;
+    const Shape& x = ha ? b : a;
+    return h.pose.linear().col(2).dot(x.pose.translation() - h.pose.translation()) -
+           radius(ha ? ib : ia, x);
+  }
+  return (a.pose.translation() - b.pose.translation()).norm() - radius(ia, a) - radius(ib, b);
+}
+
+void CollisionWorld::collect_fixed_pairs() noexcept {
+  for (const Pair& p : fixed_pairs_) {
+    const double lower = lower_bound(p.a, p.b);
+    if (lower < d_infl_) offer(p.a, p.b, lower);
+  }
+}
+
+// Attached single obstacles move with a link: against every other object that can pair with them.
+void CollisionWorld::collect_attached_pairs() noexcept {
+  const int first_set = static_cast<int>(objects_.size());
+  const int set_objects = static_cast<int>(set_shapes_.size());
+  for (int s = 0; s < static_cast<int>(slots_.size()); ++s) {
+    const int o = slot_object(s);
+    if (!slots_[static_cast<std::size_t>(s)].used ||
+        objects_[static_cast<std::size_t>(o)].body.arm < 0) {
+      continue;
+    }
+    for (int other = 0; other < first_set + set_objects; ++other) {
+      if (other == o) continue;
+      if (other >= first_set) {
+        const int set = (other - first_set) / set_capacity_;
+        if ((other - first_set) % set_capacity_ >= sets_[static_cast<std::size_t>(set)].count) {
+          continue;
+        }
+      }
+      // A pair of two attached obstacles is offered once, by the lower slot.
+      const BodyRef& ob = body_of(other).kind == BodyKind::kObstacle
+                              ? objects_[static_cast<std::size_t>(other)].body
+                              : BodyRef{};
+      if (ob.kind == BodyKind::kObstacle && ob.arm >= 0 && other < o) continue;
+      if (!pair_exists(o, other)) continue;
+      const double lower = lower_bound(o, other);
+      if (lower < d_infl_) offer(std::min(o, other), std::max(o, other), lower);
+    }
+  }
+}
+
+namespace {
+
+// Distance from c to the segment p0 + t axis, t in [0, 1] [m].
+double segment_distance(const Eigen::Vector3d& p0, const Eigen::Vector3d& axis,
+                        const Eigen::Vector3d& c) noexcept {
+  const double len2 = axis.squaredNorm();
+  const Eigen::Vector3d d = c - p0;
+  const double t = len2 > 0.0 ? std::clamp(d.dot(axis) / len2, 0.0, 1.0) : 0.0;
+  return (d - t * axis).norm();
+}
+
+std::uint64_t cell_key(std::int64_t x, std::int64_t y, std::int64_t z) noexcept {
+  constexpr std::uint64_t kMask = (std::uint64_t{1} << 21) - 1;
+  return (static_cast<std::uint64_t>(x) & kMask) | ((static_cast<std::uint64_t>(y) & kMask) << 21) |
+         ((static_cast<std::uint64_t>(z) & kMask) << 42);
+}
+
+std::size_t cell_hash(std::uint64_t key) noexcept {
+  return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ULL) >> 32);
+}
+
+// Below this many free obstacles, testing each against every link is cheaper than the grid.
+constexpr int kGridMinObstacles = 32;
+
+}  // namespace
+
+void CollisionWorld::build_grid() noexcept {
+  ++grid_epoch_;
+  grid_entries_ = 0;
+  const std::size_t mask = grid_head_.size() - 1;
+  for (int m = 0; m < static_cast<int>(movers_.size()); ++m) {
+    const Mover& mv = movers_[static_cast<std::size_t>(m)];
+    const Eigen::Vector3d widen = Eigen::Vector3d::Constant(mv.radius + grid_margin_);
+    const Eigen::Vector3d lo = (mv.p0.cwiseMin(mv.p0 + mv.axis) - widen) / cell_;
+    const Eigen::Vector3d hi = (mv.p0.cwiseMax(mv.p0 + mv.axis) + widen) / cell_;
+    const auto x0 = static_cast<std::int64_t>(std::floor(lo.x()));
+    const auto y0 = static_cast<std::int64_t>(std::floor(lo.y()));
+    const auto z0 = static_cast<std::int64_t>(std::floor(lo.z()));
+    const auto x1 = static_cast<std::int64_t>(std::floor(hi.x()));
+    const auto y1 = static_cast<std::int64_t>(std::floor(hi.y()));
+    const auto z1 = static_cast<std::int64_t>(std::floor(hi.z()));
+    for (std::int64_t x = x0; x <= x1; ++x) {
+      for (std::int64_t y = y0; y <= y1; ++y) {
+        for (std::int64_t z = z0; z <= z1; ++z) {
+          if (grid_entries_ >= static_cast<int>(grid_next_.size())) return;  // sized not to
+          const std::uint64_t key = cell_key(x, y, z);
+          const std::size_t b = cell_hash(key) & mask;
+          if (grid_stamp_[b] != grid_epoch_) {
+            grid_stamp_[b] = grid_epoch_;
+            grid_head_[b] = -1;
+          }
+          const auto e = static_cast<std::size_t>(grid_entries_++);
+          grid_next_[e] = grid_head_[b];
+          grid_mover_[e] = m;
+          grid_cell_key_[e] = key;
+          grid_head_[b] = static_cast<int>(e);
+        }
+      }
+    }
+  }
+}
+
+// The links in the obstacle's cell: each link is there once if the obstacle can be within d_infl.
+void CollisionWorld::query_grid(int object, const Eigen::Vector3d& centre,
+                                double radius) noexcept {
+  const Eigen::Vector3d c = centre / cell_;
+  const std::uint64_t key =
+      cell_key(static_cast<std::int64_t>(std::floor(c.x())),
+               static_cast<std::int64_t>(std::floor(c.y())),
+               static_cast<std::int64_t>(std::floor(c.z())));
+  const std::size_t b = cell_hash(key) & (grid_head_.size() - 1);
+  if (grid_stamp_[b] != grid_epoch_) return;
+  for (int e = grid_head_[b]; e >= 0; e = grid_next_[static_cast<std::size_t>(e)]) {
+    if (grid_cell_key_[static_cast<std::size_t>(e)] != key) continue;  // another cell, same bucket
+    const Mover& mv = movers_[static_cast<std::size_t>(grid_mover_[static_cast<std::size_t>(e)])];
+    const double lower = segment_distance(mv.p0, mv.axis, centre) - mv.radius - radius;
+    if (lower < d_infl_) offer(mv.object, object, lower);
+  }
+}
+
+void CollisionWorld::test_movers(int object, const Eigen::Vector3d& centre,
+                                 double radius) noexcept {
+  for (const Mover& mv : movers_) {
+    const double lower = !broad_phase_       ? -kInf
+                         : std::isinf(radius) ? lower_bound(mv.object, object)
+                                              : segment_distance(mv.p0, mv.axis, centre) -
+                                                    mv.radius - radius;
+    if (lower < d_infl_) offer(mv.object, object, lower);
+  }
+}
+
+// Free obstacles (single ones and set primitives) against the links moved by a joint.
+void CollisionWorld::collect_obstacle_pairs() noexcept {
+  int free = 0;
+  for (int s = 0; s < static_cast<int>(slots_.size()); ++s) {
+    free += slots_[static_cast<std::size_t>(s)].used &&
+                    objects_[static_cast<std::size_t>(slot_object(s))].body.arm < 0
+                ? 1
+                : 0;
+  }
+  for (const ObstacleSet& os : sets_) free += os.count;
+  if (free == 0) return;
+  const bool grid = !grid_head_.empty() && free >= kGridMinObstacles;
+  if (grid) build_grid();
+  const double grid_radius = 0.5 * cell_;
+  const auto visit = [&](int object, const Eigen::Vector3d& centre, double radius) {
+    if (grid && radius <= grid_radius) {
+      query_grid(object, centre, radius);
+    } else {
+      test_movers(object, centre, radius);
+    }
+  };
+  for (int s = 0; s < static_cast<int>(slots_.size()); ++s) {
+    const Object& o = objects_[static_cast<std::size_t>(slot_object(s))];
+    if (!slots_[static_cast<std::size_t>(s)].used || o.body.arm >= 0) continue;
+    visit(slot_object(s), o.world.pose.translation(), o.radius);
+  }
+  for (int set = 0; set < num_obstacle_sets(); ++set) {
+    const ObstacleSet& os = sets_[static_cast<std::size_t>(set)];
+    const auto first = static_cast<std::size_t>(set) * static_cast<std::size_t>(set_capacity_);
+    for (int i = 0; i < os.count; ++i) {
+      const Eigen::Vector4d& bound = set_bounds_[first + static_cast<std::size_t>(i)];
+      visit(set_object(set, i), bound.head<3>() + os.offset, bound[3]);
+    }
+  }
+}
+
+void CollisionWorld::evaluate(const Candidate& c, PairState& st) noexcept {
+  st.body_a = body_of(c.a);
+  st.body_b = body_of(c.b);
+  st.active = true;
   st.within_influence = false;
   st.distance = kInf;
-  if (!p.active) return;
-  const Object& a = objects_[static_cast<std::size_t>(p.a)];
-  const Object& b = objects_[static_cast<std::size_t>(p.b)];
-  if (broad_phase_) {
-    // Lower bound of the distance from bounding spheres (a plane: exact for the sphere).
-    double lower = 0.0;
-    if (a.world.type == ShapeType::kHalfSpace || b.world.type == ShapeType::kHalfSpace) {
-      const Object& h = a.world.type == ShapeType::kHalfSpace ? a : b;
-      const Object& x = a.world.type == ShapeType::kHalfSpace ? b : a;
-      lower = h.world.type == x.world.type
-                  ? -kInf
-                  : h.world.pose.linear().col(2).dot(x.world.pose.translation() -
-                                                     h.world.pose.translation()) -
-                        x.radius;
-    } else {
-      lower =
-          (a.world.pose.translation() - b.world.pose.translation()).norm() - a.radius - b.radius;
-    }
-    if (lower >= d_infl_) return;
-  }
+  const Shape a = shape_of(c.a);
+  const Shape b = shape_of(c.b);
   DistanceResult r;
-  ++checked_;
-  if (signed_distance(a.world, b.world, r) == DistanceStatus::kUnsupported) return;
+  if (signed_distance(a, b, r) == DistanceStatus::kUnsupported) return;
   st.distance = r.distance;
   st.point_a = r.point_a;
   st.point_b = r.point_b;
   st.normal = r.normal;
   st.within_influence = r.distance < d_infl_;
-  auto velocity = [this](const Object& o) -> Eigen::Vector3d {
-    if (o.body.kind == BodyKind::kObstacle && o.body.arm < 0) {
-      return slots_[static_cast<std::size_t>(o.body.index)].velocity;
+  auto velocity = [this](const BodyRef& body) -> Eigen::Vector3d {
+    if (body.kind == BodyKind::kObstacle && body.arm < 0) {
+      return slots_[static_cast<std::size_t>(body.index)].velocity;
+    }
+    if (body.kind == BodyKind::kObstacleSet) {
+      return sets_[static_cast<std::size_t>(body.index)].velocity;
     }
     return Eigen::Vector3d::Zero();
   };
-  st.velocity_a = velocity(a);
-  st.velocity_b = velocity(b);
+  st.velocity_a = velocity(st.body_a);
+  st.velocity_b = velocity(st.body_b);
+}
+
+// Finds each pair in the table of the previous update's keys, then stores this update's.
+void CollisionWorld::link_previous() noexcept {
+  const std::size_t mask = key_.size() - 1;
+  const auto key_of = [](const Candidate& c) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.a)) << 32) |
+           static_cast<std::uint32_t>(c.b);
+  };
+  for (int k = 0; k < num_state_; ++k) {
+    const std::uint64_t key = key_of(candidates_[static_cast<std::size_t>(k)]);
+    PairState& st = state_[static_cast<std::size_t>(k)];
+    st.previous = -1;
+    st.previous_distance = kInf;
+    for (std::size_t i = cell_hash(key) & mask; key_stamp_[i] == key_epoch_ && key_epoch_ != 0;
+         i = (i + 1) & mask) {
+      if (key_[i] == key) {
+        st.previous = key_index_[i];
+        st.previous_distance = key_distance_[i];
+        break;
+      }
+    }
+  }
+  ++key_epoch_;
+  for (int k = 0; k < num_state_; ++k) {
+    const std::uint64_t key = key_of(candidates_[static_cast<std::size_t>(k)]);
+    std::size_t i = cell_hash(key) & mask;
+    while (key_stamp_[i] == key_epoch_) i = (i + 1) & mask;
+    key_stamp_[i] = key_epoch_;
+    key_[i] = key;
+    key_index_[i] = k;
+    key_distance_[i] = state_[static_cast<std::size_t>(k)].distance;
+  }
 }
 
 Shape CollisionWorld::shape_at(int object, int arm, const ArmData& data) const noexcept {
+  if (object >= static_cast<int>(objects_.size())) return shape_of(object);
   const Object& o = objects_[static_cast<std::size_t>(object)];
   if (o.body.arm != arm) return o.world;
   const Eigen::Isometry3d& link = data.link_pose[static_cast<std::size_t>(o.body.link)];
@@ -373,9 +699,9 @@ void CollisionWorld::gradient(int k, std::span<const ArmData> data, GradientRow 
   row.setZero();
   const PairState& st = state_[static_cast<std::size_t>(k)];
   if (!st.within_influence) return;
-  const Pair& p = pairs_[static_cast<std::size_t>(k)];
-  const BodyRef& ba = objects_[static_cast<std::size_t>(p.a)].body;
-  const BodyRef& bb = objects_[static_cast<std::size_t>(p.b)].body;
+  const Candidate& p = candidates_[static_cast<std::size_t>(k)];
+  const BodyRef& ba = st.body_a;
+  const BodyRef& bb = st.body_b;
   if (mode == GradientMode::kAnalytic) {
     // d grows along n for A and against n for B: grad = n^T (Jp_A(p_a) - Jp_B(p_b)).
     auto add = [&](const BodyRef& body, const Eigen::Vector3d& point, double sign) {

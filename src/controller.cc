@@ -1,5 +1,6 @@
 #include "ikinqp/controller.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -170,6 +171,9 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   }
   for (const WorldShape& w : environment) world_config.environment.push_back(w.shape);
   world_config.obstacle_capacity = settings.obstacle_capacity;
+  world_config.obstacle_sets = settings.obstacle_sets;
+  world_config.obstacle_set_capacity = settings.obstacle_set_capacity;
+  world_config.pair_capacity = settings.pair_capacity;
   world_config.influence_distance = settings.d_infl;
   world_config.broad_phase = settings.broad_phase;
   try {
@@ -182,24 +186,21 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
     arms_[i].model = &world_->arm(static_cast<int>(i));
     data_.emplace_back(*arms_[i].model);
   }
-  auto body_name = [&](const BodyRef& b) {
-    switch (b.kind) {
-      case BodyKind::kArmLink:
-        return arms_[static_cast<std::size_t>(b.arm)].name + "/" +
-               arms_[static_cast<std::size_t>(b.arm)].model->link_name(b.link);
-      case BodyKind::kWorld:
-        return "world/" + environment[static_cast<std::size_t>(b.index)].name;
-      case BodyKind::kObstacle:
-        return "obstacle/" + std::to_string(b.index);
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    link_names_.emplace_back();
+    for (int l = 0; l < arms_[i].model->num_links(); ++l) {
+      link_names_.back().push_back(arms_[i].name + "/" + arms_[i].model->link_name(l));
     }
-    return std::string("?");
-  };
-  for (int k = 0; k < world_->num_pairs(); ++k) {
-    const PairState& p = world_->pair(k);
-    pair_names_.push_back(body_name(p.body_a) + "|" + body_name(p.body_b));
+  }
+  for (const WorldShape& w : environment) world_names_.push_back("world/" + w.name);
+  for (int s = 0; s < settings.obstacle_capacity; ++s) {
+    slot_names_.push_back("obstacle/" + std::to_string(s));
+  }
+  for (int s = 0; s < settings.obstacle_sets; ++s) {
+    set_names_.push_back("obstacle_set/" + std::to_string(s));
   }
 
-  const int m = world_->num_pairs();
+  const int m = world_->pair_capacity();
   qp_ = QpProblem(n_, m);
   soft_qp_ = QpProblem(n_ + 1, m);
   QpSettings qs;
@@ -214,10 +215,15 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   v_prev_ = Eigen::VectorXd::Zero(n_);
   a_ = Eigen::VectorXd::Zero(n_);
   row_distance_ = Eigen::VectorXd::Constant(m, kInf);
+  row_pair_.assign(static_cast<std::size_t>(m), -1);
+  pair_row_.assign(static_cast<std::size_t>(m), -1);
+  previous_pair_row_.assign(static_cast<std::size_t>(m), -1);
+  row_remap_.assign(static_cast<std::size_t>(m), -1);
   lb_free_ = Eigen::VectorXd::Zero(n_);
   ub_free_ = Eigen::VectorXd::Zero(n_);
   qp_.clear_bounds();
   qp_.A().setZero();
+  qp_.resize(n_, 0);
   reset(q_);
 }
 
@@ -245,8 +251,27 @@ const PoseSample& Controller::desired(int arm) const noexcept {
 int Controller::waypoints_queued(int arm) const noexcept {
   return arms_[static_cast<std::size_t>(arm)].trajectory.queued();
 }
-const std::string& Controller::pair_name(int pair) const noexcept {
-  return pair_names_[static_cast<std::size_t>(pair)];
+const std::string& Controller::body_name(const BodyRef& b) const noexcept {
+  switch (b.kind) {
+    case BodyKind::kArmLink:
+      return link_names_[static_cast<std::size_t>(b.arm)][static_cast<std::size_t>(b.link)];
+    case BodyKind::kWorld:
+      return world_names_[static_cast<std::size_t>(b.index)];
+    case BodyKind::kObstacle:
+      return slot_names_[static_cast<std::size_t>(b.index)];
+    case BodyKind::kObstacleSet:
+      break;
+  }
+  return set_names_[static_cast<std::size_t>(b.index)];
+}
+
+std::string Controller::pair_name(int pair) const {
+  const PairState& p = world_->pair(pair);
+  const auto name = [this](const BodyRef& b) {
+    return b.kind == BodyKind::kObstacleSet ? body_name(b) + "#" + std::to_string(b.element)
+                                            : body_name(b);
+  };
+  return name(p.body_a) + "|" + name(p.body_b);
 }
 
 void Controller::reset(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
@@ -398,30 +423,34 @@ void Controller::apply_acceleration_bounds(double scale) noexcept {
   }
 }
 
-// Row k = candidate pair k: grad_d v >= -xi (d - d_buff) - d_dot_obstacle. Pairs not checked
-// this cycle (beyond d_infl, or empty obstacle slots) keep a zero row with infinite bounds.
+// One row per pair within d_infl: grad_d v >= -xi (d - d_buff) - d_dot_obstacle. The rows are
+// in the world's pair order; the solver's warm start follows each pair to its new row.
 void Controller::fill_collision_rows() noexcept {
+  qp_.resize(n_, qp_.max_m());
   auto A = qp_.A();
   auto lbA = qp_.lbA();
   auto ubA = qp_.ubA();
-  stats_.collision_rows = 0;
+  int rows = 0;
   stats_.min_distance = kInf;
   stats_.min_pair = -1;
+  for (int r = 0; r < previous_rows_; ++r) row_remap_[static_cast<std::size_t>(r)] = -1;
   for (int k = 0; k < world_->num_pairs(); ++k) {
     const PairState& p = world_->pair(k);
-    if (!p.within_influence) {
-      if (row_distance_[k] != kInf) A.row(k).setZero();  // only rows that were in use
-      row_distance_[k] = kInf;
-      lbA[k] = -kInf;
-      ubA[k] = kInf;
-      continue;
+    pair_row_[static_cast<std::size_t>(k)] = -1;
+    if (!p.within_influence) continue;
+    const int r = rows++;
+    pair_row_[static_cast<std::size_t>(k)] = r;
+    row_pair_[static_cast<std::size_t>(r)] = k;
+    if (p.previous >= 0 && p.previous < previous_pairs_) {
+      const int old = previous_pair_row_[static_cast<std::size_t>(p.previous)];
+      if (old >= 0) row_remap_[static_cast<std::size_t>(old)] = r;
     }
-    row_distance_[k] = p.distance;
+    row_distance_[r] = p.distance;
     if (p.distance < stats_.min_distance) {
       stats_.min_distance = p.distance;
       stats_.min_pair = k;
     }
-    world_->gradient(k, data_, A.row(k), settings_.gradient, settings_.finite_difference_step);
+    world_->gradient(k, data_, A.row(r), settings_.gradient, settings_.finite_difference_step);
     // The obstacles' own motion changes d by n'(v_A - v_B) whatever the joints do.
     const double d_dot_obstacle = p.normal.dot(p.velocity_a - p.velocity_b);
     const double gap = p.distance - settings_.d_buff;
@@ -429,11 +458,19 @@ void Controller::fill_collision_rows() noexcept {
     if (settings_.collision_deceleration > 0.0 && gap > 0.0) {
       approach = std::fmin(approach, braking_speed(settings_.collision_deceleration, gap, dt_));
     }
-    lbA[k] = -approach - d_dot_obstacle;
-    ubA[k] = kInf;
-    ++stats_.collision_rows;
+    lbA[r] = -approach - d_dot_obstacle;
+    ubA[r] = kInf;
   }
+  qp_.resize(n_, rows);
+  solver_.remap_rows(std::span<const int>(row_remap_.data(),
+                                          static_cast<std::size_t>(previous_rows_)),
+                     rows);
+  previous_pairs_ = world_->num_pairs();
+  previous_rows_ = rows;
+  std::copy_n(pair_row_.begin(), previous_pairs_, previous_pair_row_.begin());
+  stats_.collision_rows = rows;
   stats_.pairs_checked = world_->pairs_checked();
+  stats_.pairs_dropped = world_->pairs_dropped();
 }
 
 // Per joint: within the hard window (qp_ holds it), after this cycle's step the acceleration can
@@ -533,7 +570,7 @@ bool Controller::solve_softened() noexcept {
   for (int k = 0; k < m; ++k) {
     A.row(k).head(n_) = qp_.A().row(k);
     const bool below = row_distance_[k] < settings_.d_buff;
-    A(k, n_) = (row_distance_[k] == kInf || below) ? 0.0 : 1.0;
+    A(k, n_) = below ? 0.0 : 1.0;
     soft_qp_.lbA()[k] = below ? std::fmin(qp_.lbA()[k], 0.0) : qp_.lbA()[k];
     soft_qp_.ubA()[k] = qp_.ubA()[k];
   }

@@ -109,6 +109,24 @@ void QpSolver::reset_warm_start() noexcept {
   previous_q_ = 0;
 }
 
+void QpSolver::remap_rows(std::span<const int> new_row, int m) noexcept {
+  if (previous_n_ < 0) return;
+  int kept = 0;
+  for (int k = 0; k < previous_q_; ++k) {
+    int id = previous_id_[k];
+    if (id >= previous_n_) {
+      const auto row = static_cast<std::size_t>(id - previous_n_);
+      if (row >= new_row.size() || new_row[row] < 0) continue;
+      id = previous_n_ + new_row[row];
+    }
+    previous_id_[kept] = id;
+    previous_side_[kept] = previous_side_[k];
+    ++kept;
+  }
+  previous_q_ = kept;
+  previous_m_ = m;
+}
+
 bool QpSolver::validate(const QpProblem& problem) const noexcept {
   if (n_ > max_n_ || m_ > max_m_) {
     return false;

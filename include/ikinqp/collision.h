@@ -1,11 +1,14 @@
-// Collision world: primitives on arm links and on the world, runtime obstacles in preallocated
-// slots, a fixed list of candidate pairs with a bounding-sphere broad phase, and the distance
-// gradient over the global joint vector (arms concatenated in order).
+// Collision world: primitives on arm links and on the world, runtime obstacles (single ones in
+// preallocated slots, and obstacle sets: whole perception frames replaced at once), a broad phase
+// and the distance gradient over the global joint vector (arms concatenated in order).
 //
-// The candidate list is fixed at set-up, obstacle slots included: pair k is always the same pair
-// of objects, so a controller can keep one QP row per pair. A pair is `active` when it currently
-// exists (its obstacle slots are occupied and it is not skipped); only active pairs within the
-// influence distance are evaluated and reported `within_influence`.
+// The pairs of an update are the ones the broad phase found possibly within the influence
+// distance: link-link and link-world pairs from a list fixed at set-up (bounding spheres), and
+// links against runtime obstacles through a hash grid of the links rebuilt every update, so a far
+// obstacle costs one cell look-up. Their number varies per update within pair_capacity; when more
+// are near, the ones with the smallest distance bounds are kept and the update is flagged
+// (pairs_dropped). Each pair carries its index and distance in the previous update, so a
+// controller can carry its QP rows over and see what changed.
 #pragma once
 
 #include <Eigen/Core>
@@ -34,19 +37,28 @@ struct CollisionWorldConfig {
   std::vector<ArmCollisionSpec> arms;
   std::vector<Shape> environment;   // fixed in the world, poses in the world frame [m]
   int obstacle_capacity = 0;        // runtime obstacle slots (one shape each)
+  int obstacle_sets = 0;            // obstacle sets (perception frames)
+  int obstacle_set_capacity = 0;    // primitives per set
+  // Pairs evaluated per update, at most; 0: every pair that can exist (the paper's mode).
+  int pair_capacity = 256;
   double influence_distance = 0.1;  // [m] d_infl: pairs farther apart are not evaluated
-  bool broad_phase = true;          // false: every active pair goes to the narrow phase
+  bool broad_phase = true;          // false: every existing pair goes to the narrow phase
+  // Hash-grid cell [m]; runtime obstacles with a bounding radius above half of it are checked
+  // against every link instead.
+  double grid_cell = 0.4;
 };
 
-enum class BodyKind : std::uint8_t { kArmLink, kWorld, kObstacle };
+enum class BodyKind : std::uint8_t { kArmLink, kWorld, kObstacle, kObstacleSet };
 
 // What carries a collision object. Arm links: arm, link. World: index = environment shape.
 // Obstacle: index = slot; arm and link are the carrying link while attached, else -1.
+// Obstacle set: index = set, element = primitive in it.
 struct BodyRef {
   BodyKind kind = BodyKind::kWorld;
   int arm = -1;
   int link = -1;
   int index = -1;
+  int element = -1;
 };
 
 enum class ObstacleStatus : std::uint8_t {
@@ -58,6 +70,7 @@ enum class ObstacleStatus : std::uint8_t {
   kNotAttached,  // detach of an obstacle that is free
   kAttached,     // move of an obstacle that is attached (it follows its link)
   kBadShape,     // non-finite pose or negative size
+  kBadSet,       // set index out of range, or more primitives than a set holds
 };
 
 const char* obstacle_status_name(ObstacleStatus status) noexcept;
@@ -67,12 +80,14 @@ enum class GradientMode : std::uint8_t {
   kFiniteDifference,  // symmetric differences over every joint of the arms involved
 };
 
-// Per candidate pair, after update().
+// Per pair of the last update().
 struct PairState {
   BodyRef body_a, body_b;         // current carriers (attachments change obstacle entries)
-  bool active = false;            // the pair exists now
-  bool within_influence = false;  // evaluated and d < d_infl
-  double distance = 0.0;          // [m] signed; +inf when not evaluated
+  bool active = true;             // the pair exists now (always, for a pair of the list)
+  bool within_influence = false;  // d < d_infl
+  double distance = 0.0;          // [m] signed; +inf when the query was unsupported
+  int previous = -1;              // index of the same pair in the previous update, -1: absent
+  double previous_distance = 0.0;  // [m] its distance then; +inf when absent
   Eigen::Vector3d point_a = Eigen::Vector3d::Zero();     // [m] witness on A (world)
   Eigen::Vector3d point_b = Eigen::Vector3d::Zero();     // [m] witness on B (world)
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();     // unit, from B to A
@@ -94,10 +109,14 @@ class CollisionWorld {
   int dof_offset(int arm) const { return arms_[static_cast<std::size_t>(arm)].offset; }
   double influence_distance() const noexcept { return d_infl_; }
 
-  // Fixed for the lifetime of the world: the QP can size its collision rows with it.
-  int num_pairs() const noexcept { return static_cast<int>(pairs_.size()); }
+  // The pairs of the last update (at most pair_capacity()).
+  int num_pairs() const noexcept { return num_state_; }
   const PairState& pair(int k) const { return state_[static_cast<std::size_t>(k)]; }
-  int pairs_checked() const noexcept { return checked_; }  // narrow-phase queries, last update
+  int pair_capacity() const noexcept { return static_cast<int>(state_.size()); }
+  int pairs_checked() const noexcept { return num_state_; }  // narrow-phase queries, last update
+  // Pairs the broad phase found but pair_capacity left out, last update (their distance bounds
+  // are at least those of every pair kept).
+  int pairs_dropped() const noexcept { return dropped_; }
 
   // Obstacles: pose of the obstacle body in the world [m], shape.pose relative to it; linear
   // velocity [m/s]. id is set on kOk.
@@ -115,6 +134,16 @@ class CollisionWorld {
   // Leaves the obstacle fixed in the world where it is (velocity zero).
   ObstacleStatus detach_obstacle(int id) noexcept;
   int num_obstacles() const noexcept;
+
+  // Obstacle sets: set `set` to `shapes` (world frame [m]; count 0 empties it) moving with
+  // velocity [m/s], replacing what it held, all at once; nothing changes on an error.
+  ObstacleStatus set_obstacle_set(int set, std::span<const Shape> shapes,
+                                  const Eigen::Vector3d& velocity) noexcept;
+  int num_obstacle_sets() const noexcept { return static_cast<int>(sets_.size()); }
+  int obstacle_set_capacity() const noexcept { return set_capacity_; }
+  int obstacle_set_size(int set) const noexcept;
+  // A primitive of a set as it is now (moved by the set's velocity since it was set).
+  Shape obstacle_set_shape(int set, int element) const noexcept;
 
   // data[i] is arm i after forward_kinematics. Runs the broad and narrow phases.
   void update(std::span<const ArmData> data) noexcept;
@@ -147,28 +176,84 @@ class CollisionWorld {
     Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
   };
   struct Pair {
-    int a = 0, b = 0;      // object indices, a < b
-    bool dynamic = false;  // involves an obstacle slot: activity changes at run time
-    bool active = false;
+    int a = 0, b = 0;  // object ids, a < b: objects_ indices, then set primitives
+  };
+  struct Candidate {
+    double lower = 0.0;  // lower bound of the distance [m]
+    int a = 0, b = 0;
+  };
+  // What the broad phase tests a runtime obstacle against: a link's core segment p0 + t axis
+  // (t in [0, 1]) swept by radius, in the world.
+  struct Mover {
+    int object = 0;
+    Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
+    Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+    double radius = 0.0;
+  };
+  struct ObstacleSet {
+    int count = 0;
+    Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // [m/s]
+    Eigen::Vector3d offset = Eigen::Vector3d::Zero();    // moved since set [m]
   };
 
   int slot_object(int slot) const noexcept { return first_slot_object_ + slot; }
   int slot_of(int id) const noexcept;
+  int set_object(int set, int element) const noexcept {
+    return static_cast<int>(objects_.size()) + set * set_capacity_ + element;
+  }
   // Arm and link depth moving the object; arm -1 when nothing moves it by a joint.
   void mover(int object, int& arm, int& link, int& depth) const noexcept;
-  void refresh_activity() noexcept;
+  bool pair_exists(int a, int b) const noexcept;  // skip rules of obstacle pairs
   void place_object(Object& o, const Eigen::Isometry3d& body) const noexcept;
+  Shape shape_of(int object) const noexcept;  // world shape of any object id
+  BodyRef body_of(int object) const noexcept;
   Shape shape_at(int object, int arm, const ArmData& data) const noexcept;
-  void evaluate(int k) noexcept;
+  // Broad phase: the candidates of this update.
+  void collect_fixed_pairs() noexcept;
+  void collect_attached_pairs() noexcept;
+  void collect_obstacle_pairs() noexcept;
+  void build_grid() noexcept;
+  void query_grid(int object, const Eigen::Vector3d& centre, double radius) noexcept;
+  void test_movers(int object, const Eigen::Vector3d& centre, double radius) noexcept;
+  void offer(int a, int b, double lower) noexcept;  // keeps the pair_capacity smallest bounds
+  double lower_bound(int a, int b) const noexcept;  // bounding spheres (half-spaces exact)
+  void evaluate(const Candidate& c, PairState& st) noexcept;
+  void link_previous() noexcept;  // PairState::previous from last update's keys
 
   std::vector<Arm> arms_;
   std::vector<Object> objects_;
   std::vector<Slot> slots_;
-  std::vector<Pair> pairs_;
+  std::vector<Pair> fixed_pairs_;  // link-link and link-world pairs that can exist
+  std::vector<int> link_objects_;  // arm-link objects moved by a joint (depth > 0)
+  std::vector<Mover> movers_;      // their segments this update
+  std::vector<ObstacleSet> sets_;
+  std::vector<Shape> set_shapes_;                 // sets_ x set_capacity_, as given
+  std::vector<Eigen::Vector4d> set_bounds_;       // centre [m] and bounding radius, as given
+  std::vector<Candidate> candidates_;             // capacity pair_capacity
+  int num_candidates_ = 0;
+  bool heap_ = false;  // candidates_ is a max-heap of bounds (the list overflowed)
   std::vector<PairState> state_;
+  int num_state_ = 0;
+  // Keys (a, b) of the previous update's pairs, open addressing; stamps mark live entries.
+  std::vector<std::uint64_t> key_;
+  std::vector<int> key_index_;
+  std::vector<double> key_distance_;
+  std::vector<std::uint32_t> key_stamp_;
+  std::uint32_t key_epoch_ = 0;
+  // Hash grid of the movers: chains per bucket, stamps mark buckets used this update.
+  std::vector<int> grid_head_;
+  std::vector<std::uint32_t> grid_stamp_;
+  std::vector<int> grid_next_;
+  std::vector<int> grid_mover_;
+  std::vector<std::uint64_t> grid_cell_key_;
+  int grid_entries_ = 0;
+  std::uint32_t grid_epoch_ = 0;
+  double cell_ = 0.4;
+  double grid_margin_ = 0.0;  // d_infl + the largest radius of an obstacle in the grid
+  int set_capacity_ = 0;
   int first_slot_object_ = 0;
   int dof_ = 0;
-  int checked_ = 0;
+  int dropped_ = 0;
   double d_infl_ = 0.1;
   bool broad_phase_ = true;
 };

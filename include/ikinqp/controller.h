@@ -73,10 +73,11 @@ struct CycleStats {
   double cycle_time = 0.0;                        // the whole update [s]
   int nwsr = 0;                                   // working-set changes of the final solve
   int nac = 0;                                    // active rows and bounds at its optimum
-  int pairs_checked = 0;      // narrow-phase distance queries (pairs within d_infl)
-  int collision_rows = 0;     // rows with a finite bound
+  int pairs_checked = 0;      // narrow-phase distance queries (pairs the broad phase found)
+  int pairs_dropped = 0;      // pairs near but beyond pair_capacity: left out this cycle
+  int collision_rows = 0;     // collision rows (pairs within d_infl)
   double min_distance = 0.0;  // over checked pairs [m]; +inf when none
-  int min_pair = -1;          // its candidate-pair index, -1 when none
+  int min_pair = -1;          // its index in collision_world().pair(), -1 when none
   double slack = 0.0;         // collision-row slack of a softened cycle [m/s]
   // Acceleration bounds of the final solve, in units of acceleration_limit (+inf: dropped).
   double acceleration_scale = 1.0;
@@ -123,7 +124,8 @@ class Controller {
   // Builds the QP of the current state and desired motion without solving it (for inspection:
   // update() does the same before its solve).
   void build() noexcept;
-  const QpProblem& qp() const noexcept { return qp_; }  // row k is candidate pair k
+  const QpProblem& qp() const noexcept { return qp_; }  // row r is pair row_pair(r)
+  int row_pair(int row) const noexcept { return row_pair_[static_cast<std::size_t>(row)]; }
   const QpSolver& solver() const noexcept { return solver_; }
 
   const Eigen::VectorXd& q() const noexcept { return q_; }  // reference position [rad]
@@ -135,8 +137,12 @@ class Controller {
   const Eigen::Isometry3d& tip_pose(int arm) const noexcept;
   const PoseSample& desired(int arm) const noexcept;
   int waypoints_queued(int arm) const noexcept;
-  // Candidate pair name "<body>|<body>" (set-up strings; for reports).
-  const std::string& pair_name(int pair) const noexcept;
+  // Name of a body: "<arm>/<link>", "world/<name>", "obstacle/<slot>", "obstacle_set/<set>"
+  // (set-up strings).
+  const std::string& body_name(const BodyRef& body) const noexcept;
+  // "<body>|<body>" of collision_world().pair(k), a set primitive with "#<element>" (allocates:
+  // for reports and tests).
+  std::string pair_name(int pair) const;
 
  private:
   struct Arm {
@@ -188,8 +194,15 @@ class Controller {
   QpSolver soft_solver_;
   Eigen::VectorXd q_, v_, v_prev_, a_;
   Eigen::VectorXd lb_free_, ub_free_;  // bounds without the acceleration terms [rad/s]
-  Eigen::VectorXd row_distance_;       // d of each candidate pair this cycle, +inf when not checked
-  std::vector<std::string> pair_names_;
+  Eigen::VectorXd row_distance_;       // d of each collision row's pair this cycle [m]
+  std::vector<int> row_pair_;          // collision row -> pair of the world's list
+  std::vector<int> pair_row_;          // pair of this cycle -> row, -1: none
+  std::vector<int> previous_pair_row_;  // the same for the previous cycle's pairs
+  std::vector<int> row_remap_;          // previous row -> row (the solver's warm start)
+  int previous_pairs_ = 0;
+  int previous_rows_ = 0;
+  std::vector<std::vector<std::string>> link_names_;  // per arm, per link
+  std::vector<std::string> world_names_, slot_names_, set_names_;
   CycleStats stats_;
   // Smooth reference (jerk_limit): whether qp_ holds the smooth bounds, and how many joints
   // needed wider ones this cycle.

@@ -45,6 +45,11 @@ struct ControllerSettings {
   int qp_max_iterations = 500;       // working-set changes per solve
   double qp_max_time = 5e-4;         // per solve [s]
   int obstacle_capacity = 16;        // runtime obstacle slots
+  int obstacle_sets = 0;             // obstacle sets (perception frames)
+  int obstacle_set_capacity = 0;     // primitives per set
+  // Pairs evaluated, and so collision rows, per cycle at most; 0: every pair that can exist.
+  // When more are near, the nearest (by distance bound) are kept and the cycle says so.
+  int pair_capacity = 256;
   double tracking_tolerance = 0.25;  // max |q_ref - q_measured| before a tracking fault [rad]
   TrackingPolicy tracking_policy = TrackingPolicy::kResync;
   std::string dump_qp;  // adapters append every QP to this file; empty = off
@@ -65,6 +70,7 @@ struct ControllerSettings {
     s.jerk_limit = 0.0;
     s.gradient = GradientMode::kFiniteDifference;
     s.broad_phase = false;
+    s.pair_capacity = 0;
     s.warm_start = false;
     return s;
   }

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <chrono>
 #include <cstdint>
+#include <span>
 
 #include "ikinqp/qp_problem.h"
 
@@ -90,6 +91,9 @@ class QpSolver {
 
   // The next solve starts cold (the working set of the last solve is forgotten).
   void reset_warm_start() noexcept;
+  // The next problem has m rows, and row i of the last solve is its row new_row[i] (-1: gone):
+  // the warm start follows rows that moved and forgets the ones that went.
+  void remap_rows(std::span<const int> new_row, int m) noexcept;
 
   const QpSettings& settings() const noexcept { return settings_; }
   void set_settings(const QpSettings& settings) noexcept { settings_ = settings; }

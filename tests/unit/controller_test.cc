@@ -117,35 +117,41 @@ TEST(Controller, BoundsFromPositionVelocityAndAccelerationLimits) {
   EXPECT_NEAR(c2->qp().ub()[4], 1.2218, 1e-12);
 }
 
-TEST(Controller, FarPairsHaveInfiniteBoundsNearPairsTheDamperRow) {
+TEST(Controller, EveryPairWithinInfluenceGetsOneDamperRowAndNoOtherRow) {
   const config::Scenario sc = scenario("scenario2_sphere");
   auto c = controller(sc);
   c->build();
   const QpProblem& qp = c->qp();
   const CollisionWorld& world = c->collision_world();
-  ASSERT_EQ(qp.m(), world.num_pairs());
-  int finite = 0;
-  for (int k = 0; k < qp.m(); ++k) {
+  int within = 0;
+  for (int k = 0; k < world.num_pairs(); ++k) within += world.pair(k).within_influence ? 1 : 0;
+  ASSERT_GT(within, 0);
+  ASSERT_EQ(qp.m(), within);
+  std::vector<int> rows_of_pair(static_cast<std::size_t>(world.num_pairs()), 0);
+  for (int r = 0; r < qp.m(); ++r) {
+    const int k = c->row_pair(r);
+    ASSERT_GE(k, 0);
+    ASSERT_LT(k, world.num_pairs());
+    ++rows_of_pair[static_cast<std::size_t>(k)];
     const PairState& p = world.pair(k);
-    if (!p.within_influence) {
-      EXPECT_EQ(qp.lbA()[k], -kInf);
-      EXPECT_EQ(qp.ubA()[k], kInf);
-      continue;
-    }
-    ++finite;
+    ASSERT_TRUE(p.within_influence);
     // The approach speed allowed is the damper's, or less: the speed v from which braking at
     // a per cycle stops within the gap, v^2 / (2a) + v dt / 2 = gap (discrete sqrt(2 a gap)).
     const double gap = p.distance - c->settings().d_buff;
     const double damper = c->settings().xi * gap;
     const double a = c->settings().collision_deceleration;
-    const double v = -qp.lbA()[k];
+    const double v = -qp.lbA()[r];
     if (std::abs(v - damper) > 1e-12) {
       EXPECT_LT(v, damper);
       EXPECT_NEAR(v * v / (2.0 * a) + v * c->dt() / 2.0, gap, 1e-12);
     }
-    EXPECT_EQ(qp.ubA()[k], kInf);
+    EXPECT_EQ(qp.ubA()[r], kInf);
   }
-  EXPECT_EQ(finite, c->stats().collision_rows);
+  for (int k = 0; k < world.num_pairs(); ++k) {
+    EXPECT_EQ(rows_of_pair[static_cast<std::size_t>(k)], world.pair(k).within_influence ? 1 : 0)
+        << c->pair_name(k);
+  }
+  EXPECT_EQ(within, c->stats().collision_rows);
 }
 
 // Runs waypoints one after the other and checks every cycle; returns what happened.
@@ -414,10 +420,19 @@ TEST(Controller, ObstacleInsertedOverlappingALink) {
   EXPECT_NE(c->pair_name(pair).find("obstacle"), std::string::npos) << c->pair_name(pair);
   double d = c->stats().min_distance;
   EXPECT_LT(d, 0.0);
+  const PairState first = c->collision_world().pair(pair);
   for (int k = 0; k < 2000; ++k) {
     c->update();
     ASSERT_TRUE(within_limits(*c)) << "cycle " << k;
-    const double now = c->collision_world().pair(pair).distance;
+    // The same pair in this cycle's list (+inf once the broad phase no longer finds it).
+    double now = kInf;
+    for (int p = 0; p < c->collision_world().num_pairs(); ++p) {
+      const PairState& ps = c->collision_world().pair(p);
+      if (ps.body_a.arm == first.body_a.arm && ps.body_a.link == first.body_a.link &&
+          ps.body_b.kind == first.body_b.kind && ps.body_b.index == first.body_b.index) {
+        now = ps.distance;
+      }
+    }
     ASSERT_GE(now, d - 1e-6) << "cycle " << k;
     d = now;
   }
