@@ -550,5 +550,78 @@ TEST(Controller, CycleAllocatesNothing) {
   std::printf("%d non-OK cycles in the counted run\n", not_ok);
 }
 
+// A perception-like cloud: 500 spheres (2-4 cm) in a slab that sweeps along +x at 0.3 m/s through
+// both arms of scenario 3, one obstacle set moving by its velocity (as the daemon advances it).
+// Spheres whose path passes within 0.35 m of a base's shoulder are left out: the base cannot
+// move, so no controller could keep those clear.
+std::vector<Shape> sweeping_cloud(const config::Scenario& sc, std::mt19937& rng) {
+  std::uniform_real_distribution<double> x(-2.6, -1.0), y(-1.2, 1.2), z(0.0, 1.3), r(0.02, 0.04);
+  std::vector<Shape> cloud;
+  while (cloud.size() < 500) {
+    const Eigen::Vector3d p(x(rng), y(rng), z(rng));
+    bool clear = true;
+    for (const config::ArmConfig& arm : sc.arms) {
+      const Eigen::Vector3d shoulder = arm.base * Eigen::Vector3d(0, 0, 0.2);
+      clear = clear && std::hypot(p.y() - shoulder.y(), p.z() - shoulder.z()) > 0.35;
+    }
+    if (clear) cloud.push_back(Shape::sphere(p, r(rng)));
+  }
+  return cloud;
+}
+
+TEST(Controller, SweepingCloudOfFiveHundredSpheresKeepsClearance) {
+  config::Scenario sc = scenario("scenario3_two_arms");
+  sc.controller.obstacle_sets = 1;
+  sc.controller.obstacle_set_capacity = 500;
+  auto c = controller(sc);
+  std::mt19937 rng(21);
+  const std::vector<Shape> cloud = sweeping_cloud(sc, rng);
+  const Eigen::Vector3d velocity(0.3, 0.0, 0.0);  // [m/s]
+  ASSERT_EQ(c->collision_world().set_obstacle_set(0, cloud, velocity), ObstacleStatus::kOk);
+  c->update();  // warm-up
+  double min_cloud = kInf;
+  int max_rows = 0, not_ok = 0;
+  long allocations = 0;
+  {
+    testing::AllocationScope scope;
+    for (int k = 0; k < 9000; ++k) {  // 2.7 m of sweep: the slab passes through both arms
+      c->update();
+      const CollisionWorld& w = c->collision_world();
+      ASSERT_TRUE(within_limits(*c)) << "cycle " << k;
+      ASSERT_EQ(w.pairs_dropped(), 0) << "cycle " << k;
+      ASSERT_GE(c->stats().min_distance, sc.controller.d_buff - 1e-3)
+          << "cycle " << k << ": " << c->pair_name(c->stats().min_pair);
+      for (int p = 0; p < w.num_pairs(); ++p) {
+        if (w.pair(p).body_b.kind == BodyKind::kObstacleSet) {
+          min_cloud = std::min(min_cloud, w.pair(p).distance);
+        }
+      }
+      max_rows = std::max(max_rows, c->stats().collision_rows);
+      not_ok += c->stats().outcome != CycleOutcome::kOk ? 1 : 0;
+    }
+    allocations = scope.count();
+  }
+#if !IKINQP_TEST_ASAN
+  EXPECT_EQ(allocations, 0);
+#endif
+  std::printf("cloud of 500: closest sphere %.4f m, most rows %d, non-OK cycles %d\n", min_cloud,
+              max_rows, not_ok);
+  EXPECT_LT(min_cloud, sc.controller.d_infl);  // the cloud did reach the arms
+}
+
+// More pairs near than pair_capacity: the cycle keeps the nearest, says how many it left out, and
+// keeps every row it has within the capacity.
+TEST(Controller, PairsBeyondTheCapacityAreLeftOutAndCounted) {
+  config::Scenario sc = scenario("scenario3_two_arms");
+  sc.controller.pair_capacity = 8;
+  auto c = controller(sc);
+  c->update();
+  EXPECT_EQ(c->collision_world().pair_capacity(), 8);
+  EXPECT_GT(c->stats().pairs_dropped, 0);
+  EXPECT_LE(c->stats().collision_rows, 8);
+  EXPECT_LE(c->qp().m(), 8);
+  EXPECT_GE(c->stats().min_distance, sc.controller.d_buff);
+}
+
 }  // namespace
 }  // namespace ikinqp
