@@ -72,8 +72,6 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
   const auto slots = static_cast<std::size_t>(std::max(0, scenario_.controller.obstacle_capacity));
   obstacle_ids_.assign(slots, ObstacleId{});
   slot_moved_.assign(slots, false);
-  last_distance_.assign(static_cast<std::size_t>(controller_->collision_world().num_pairs()),
-                        std::numeric_limits<double>::infinity());
   last_obstacle_jump_.reserve(kStringCapacity);
 
   command_.utime = 0;
@@ -348,8 +346,8 @@ void Daemon::note_obstacle_jumps() noexcept {
   int worst = -1;  // the deepest pair an obstacle update took below d_buff this cycle
   for (int k = 0; k < world.num_pairs(); ++k) {
     const PairState& p = world.pair(k);
-    const double d = p.active ? p.distance : std::numeric_limits<double>::infinity();
-    double& last = last_distance_[static_cast<std::size_t>(k)];
+    const double d = p.distance;
+    const double last = p.previous_distance;  // +inf: not near at the last cycle
     const auto moved = [&](const BodyRef& b) {
       return b.kind == BodyKind::kObstacle && slot_moved_[static_cast<std::size_t>(b.index)];
     };
@@ -357,7 +355,6 @@ void Daemon::note_obstacle_jumps() noexcept {
         (worst < 0 || d < world.pair(worst).distance)) {
       worst = k;
     }
-    last = d;
   }
   if (worst >= 0) {
     ++obstacle_jumps_;
@@ -368,8 +365,6 @@ void Daemon::note_obstacle_jumps() noexcept {
 
 void Daemon::pair_name(int k, std::string& out) const noexcept {
   const PairState& p = controller_->collision_world().pair(k);
-  const std::string_view fixed = controller_->pair_name(k);
-  const std::size_t bar = fixed.find('|');
   char text[2 * protocol::kMaxNameLength + 2];
   std::size_t n = 0;
   const auto side = [&](const BodyRef& b, std::string_view name) {
@@ -383,10 +378,10 @@ void Daemon::pair_name(int k, std::string& out) const noexcept {
             : std::snprintf(text + n, room, "%.*s", static_cast<int>(name.size()), name.data());
     n = std::min(sizeof(text) - 1, n + static_cast<std::size_t>(std::max(0, w)));
   };
-  side(p.body_a, fixed.substr(0, bar));
+  side(p.body_a, controller_->body_name(p.body_a));
   if (n + 1 < sizeof(text)) text[n++] = '|';
   text[n] = '\0';
-  side(p.body_b, bar == std::string_view::npos ? std::string_view() : fixed.substr(bar + 1));
+  side(p.body_b, controller_->body_name(p.body_b));
   assign_bounded(out, text);
 }
 

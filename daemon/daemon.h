@@ -116,7 +116,6 @@ class Daemon {
   Eigen::VectorXd q_measured_;
   std::vector<ObstacleId> obstacle_ids_;  // by slot
   std::vector<bool> slot_moved_;          // by slot: an ADD/MOVE applied since the last cycle
-  std::vector<double> last_distance_;     // per pair, at the last cycle [m]; +inf: not checked
   std::int64_t obstacle_jumps_ = 0;
   std::string last_obstacle_jump_;
 

@@ -438,24 +438,58 @@ void CollisionWorld::offer(int a, int b, double lower) noexcept {
   std::push_heap(candidates_.begin(), candidates_.end(), farther);
 }
 
+namespace {
+
+// Lower bound of the distance [m] between a shape and a sphere (centre c, radius r) enclosing
+// the other: exact for a half-space and a box, bounding spheres otherwise.
+double sphere_bound(const Shape& s, double s_radius, const Eigen::Vector3d& c, double r) noexcept {
+  const Eigen::Vector3d d = c - s.pose.translation();
+  switch (s.type) {
+    case ShapeType::kHalfSpace:
+      return s.pose.linear().col(2).dot(d) - r;
+    case ShapeType::kBox: {
+      const Eigen::Vector3d local = s.pose.linear().transpose() * d;
+      return (local.cwiseAbs() - s.half_extents).cwiseMax(0.0).norm() - r;
+    }
+    default:
+      return d.norm() - s_radius - r;
+  }
+}
+
+}  // namespace
+
+const Shape& CollisionWorld::shape_ref(int object, Shape& scratch) const noexcept {
+  if (object < static_cast<int>(objects_.size())) {
+    return objects_[static_cast<std::size_t>(object)].world;
+  }
+  scratch = shape_of(object);
+  return scratch;
+}
+
+double CollisionWorld::radius_of(int object) const noexcept {
+  const int first_set = static_cast<int>(objects_.size());
+  if (object < first_set) return objects_[static_cast<std::size_t>(object)].radius;
+  return set_bounds_[static_cast<std::size_t>(object - first_set)][3];
+}
+
 double CollisionWorld::lower_bound(int ia, int ib) const noexcept {
   if (!broad_phase_) return -kInf;
-  const Shape a = shape_of(ia);
-  const Shape b = shape_of(ib);
-  const bool ha = a.type == ShapeType::kHalfSpace, hb = b.type == ShapeType::kHalfSpace;
-  const auto radius = [this](int o, const Shape& s) {
-    return o < static_cast<int>(objects_.size()) ? objects_[static_cast<std::size_t>(o)].radius
-                                                 : bounding_radius(s);
-  };
-  if (ha || hb) {
-    // Exact for the bounding sphere of the other shape.
-    if (ha && hb) return -kInf;
-    const Shape& h = ha ? a : b;
-    const Shape& x = ha ? b : a;
-    return h.pose.linear().col(2).dot(x.pose.translation() - h.pose.translation()) -
-           radius(ha ? ib : ia, x);
+  const int first_set = static_cast<int>(objects_.size());
+  if (ia < first_set && ib < first_set) {
+    return lower_bound(objects_[static_cast<std::size_t>(ia)].world, radius_of(ia),
+                       objects_[static_cast<std::size_t>(ib)].world, radius_of(ib));
   }
-  return (a.pose.translation() - b.pose.translation()).norm() - radius(ia, a) - radius(ib, b);
+  return lower_bound(shape_of(ia), radius_of(ia), shape_of(ib), radius_of(ib));
+}
+
+double CollisionWorld::lower_bound(const Shape& a, double ra, const Shape& b, double rb) noexcept {
+  if (a.type == ShapeType::kHalfSpace && b.type == ShapeType::kHalfSpace) return -kInf;
+  // The exact side on the shape that has one, the other by its bounding sphere.
+  const bool a_exact = a.type == ShapeType::kHalfSpace || a.type == ShapeType::kBox;
+  if (b.type == ShapeType::kHalfSpace || (!a_exact && b.type == ShapeType::kBox)) {
+    return sphere_bound(b, rb, a.pose.translation(), ra);
+  }
+  return sphere_bound(a, ra, b.pose.translation(), rb);
 }
 
 void CollisionWorld::collect_fixed_pairs() noexcept {
@@ -628,8 +662,9 @@ void CollisionWorld::evaluate(const Candidate& c, PairState& st) noexcept {
   st.active = true;
   st.within_influence = false;
   st.distance = kInf;
-  const Shape a = shape_of(c.a);
-  const Shape b = shape_of(c.b);
+  Shape scratch_a, scratch_b;
+  const Shape& a = shape_ref(c.a, scratch_a);
+  const Shape& b = shape_ref(c.b, scratch_b);
   DistanceResult r;
   if (signed_distance(a, b, r) == DistanceStatus::kUnsupported) return;
   st.distance = r.distance;

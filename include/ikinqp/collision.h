@@ -206,6 +206,9 @@ class CollisionWorld {
   bool pair_exists(int a, int b) const noexcept;  // skip rules of obstacle pairs
   void place_object(Object& o, const Eigen::Isometry3d& body) const noexcept;
   Shape shape_of(int object) const noexcept;  // world shape of any object id
+  // The same without a copy for objects_ (scratch holds a set primitive's).
+  const Shape& shape_ref(int object, Shape& scratch) const noexcept;
+  double radius_of(int object) const noexcept;  // bounding radius
   BodyRef body_of(int object) const noexcept;
   Shape shape_at(int object, int arm, const ArmData& data) const noexcept;
   // Broad phase: the candidates of this update.
@@ -217,6 +220,7 @@ class CollisionWorld {
   void test_movers(int object, const Eigen::Vector3d& centre, double radius) noexcept;
   void offer(int a, int b, double lower) noexcept;  // keeps the pair_capacity smallest bounds
   double lower_bound(int a, int b) const noexcept;  // bounding spheres (half-spaces exact)
+  static double lower_bound(const Shape& a, double ra, const Shape& b, double rb) noexcept;
   void evaluate(const Candidate& c, PairState& st) noexcept;
   void link_previous() noexcept;  // PairState::previous from last update's keys
 
