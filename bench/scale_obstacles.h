@@ -22,8 +22,8 @@ inline std::vector<Shape> link_shapes(const config::Scenario& sc, const Controll
     const auto& q = sc.arms[static_cast<std::size_t>(a)].q_init;
     forward_kinematics(m, Eigen::Map<const Eigen::VectorXd>(q.data(), m.dof()), data);
     for (const config::LinkShape& s : sc.arms[static_cast<std::size_t>(a)].collision.shapes) {
-      out.push_back(world_shape(s.shape, data.link_pose[static_cast<std::size_t>(
-                                             m.link_index(s.link))]));
+      out.push_back(
+          world_shape(s.shape, data.link_pose[static_cast<std::size_t>(m.link_index(s.link))]));
     }
   }
   return out;
@@ -39,18 +39,19 @@ inline double distance_to_links(const std::vector<Shape>& links, const Shape& s)
   return d;
 }
 
-// count spheres of radius 2-5 cm: one in ten within [near_min, 0.3] m of the links, the others
-// farther than 0.3 m, in the box lo..hi [m].
+// count spheres of radius 2-5 cm: one in near_every within [near_min, 0.3] m of the links (none
+// when near_every is 0), the others farther than 0.3 m, in the box lo..hi [m].
 inline std::vector<Shape> sphere_cloud(const std::vector<Shape>& links, int count,
                                        const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
-                                       double near_min, unsigned seed) {
+                                       double near_min, unsigned seed, int near_every = 10) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<Shape> out;
   for (int i = 0; i < count; ++i) {
-    const bool near = i % 10 == 0;
+    const bool near = near_every > 0 && i % near_every == 0;
     for (;;) {
-      const Eigen::Vector3d p = lo + (hi - lo).cwiseProduct(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+      const Eigen::Vector3d p =
+          lo + (hi - lo).cwiseProduct(Eigen::Vector3d(u(rng), u(rng), u(rng)));
       const Shape s = Shape::sphere(p, 0.02 + 0.03 * u(rng));
       const double d = distance_to_links(links, s);
       if (near ? (d >= near_min && d <= 0.3) : d > 0.3) {

@@ -340,8 +340,8 @@ void read_controller(MapReader r, const Scenario& sc, ControllerConfig& c) {
       static_cast<int>(r.integer("obstacle_sets", c.obstacle_sets, 0, protocol::kMaxObstacleSets));
   c.obstacle_set_capacity = static_cast<int>(r.integer(
       "obstacle_set_capacity", c.obstacle_set_capacity, 0, protocol::kMaxObstacleSetSize));
-  c.pair_capacity = static_cast<int>(
-      r.integer("pair_capacity", c.pair_capacity, 1, protocol::kMaxPairCapacity));
+  c.pair_capacity =
+      static_cast<int>(r.integer("pair_capacity", c.pair_capacity, 1, protocol::kMaxPairCapacity));
   c.tracking_tolerance =
       r.number("tracking_tolerance", c.tracking_tolerance,
                {.lo = 0.0, .hi = limits::kMaxAngle, .unit = "rad", .lo_open = true});

@@ -423,6 +423,7 @@ void Daemon::fill_status() noexcept {
   status_.nac = ran ? st.nac : 0;
   status_.pairs_checked = ran ? st.pairs_checked : 0;
   status_.collision_rows = ran ? st.collision_rows : 0;
+  status_.pairs_dropped = ran ? st.pairs_dropped : 0;
   status_.min_distance = ran ? st.min_distance : std::numeric_limits<double>::infinity();
   if (ran && st.min_pair >= 0) {
     pair_name(st.min_pair, status_.min_pair);

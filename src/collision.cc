@@ -153,10 +153,10 @@ CollisionWorld::CollisionWorld(CollisionWorldConfig config)
   // obstacle, single obstacles (attached) against everything.
   const long long links = first_slot_object_ - static_cast<long long>(config.environment.size());
   const long long singles = config.obstacle_capacity;
-  const long long all = static_cast<long long>(fixed_pairs_.size()) +
-                        links * (singles + static_cast<long long>(set_slots)) +
-                        singles * (static_cast<long long>(objects_.size()) +
-                                   static_cast<long long>(set_slots));
+  const long long all =
+      static_cast<long long>(fixed_pairs_.size()) +
+      links * (singles + static_cast<long long>(set_slots)) +
+      singles * (static_cast<long long>(objects_.size()) + static_cast<long long>(set_slots));
   const long long capacity = config.pair_capacity == 0 ? all : config.pair_capacity;
   if (capacity > 1 << 22) {
     throw std::invalid_argument("CollisionWorld: " + std::to_string(capacity) +
@@ -592,13 +592,11 @@ void CollisionWorld::build_grid() noexcept {
 }
 
 // The links in the obstacle's cell: each link is there once if the obstacle can be within d_infl.
-void CollisionWorld::query_grid(int object, const Eigen::Vector3d& centre,
-                                double radius) noexcept {
+void CollisionWorld::query_grid(int object, const Eigen::Vector3d& centre, double radius) noexcept {
   const Eigen::Vector3d c = centre / cell_;
-  const std::uint64_t key =
-      cell_key(static_cast<std::int64_t>(std::floor(c.x())),
-               static_cast<std::int64_t>(std::floor(c.y())),
-               static_cast<std::int64_t>(std::floor(c.z())));
+  const std::uint64_t key = cell_key(static_cast<std::int64_t>(std::floor(c.x())),
+                                     static_cast<std::int64_t>(std::floor(c.y())),
+                                     static_cast<std::int64_t>(std::floor(c.z())));
   const std::size_t b = cell_hash(key) & (grid_head_.size() - 1);
   if (grid_stamp_[b] != grid_epoch_) return;
   for (int e = grid_head_[b]; e >= 0; e = grid_next_[static_cast<std::size_t>(e)]) {
@@ -612,10 +610,10 @@ void CollisionWorld::query_grid(int object, const Eigen::Vector3d& centre,
 void CollisionWorld::test_movers(int object, const Eigen::Vector3d& centre,
                                  double radius) noexcept {
   for (const Mover& mv : movers_) {
-    const double lower = !broad_phase_       ? -kInf
-                         : std::isinf(radius) ? lower_bound(mv.object, object)
-                                              : segment_distance(mv.p0, mv.axis, centre) -
-                                                    mv.radius - radius;
+    const double lower = !broad_phase_ ? -kInf
+                         : std::isinf(radius)
+                             ? lower_bound(mv.object, object)
+                             : segment_distance(mv.p0, mv.axis, centre) - mv.radius - radius;
     if (lower < d_infl_) offer(mv.object, object, lower);
   }
 }

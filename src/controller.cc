@@ -462,9 +462,8 @@ void Controller::fill_collision_rows() noexcept {
     ubA[r] = kInf;
   }
   qp_.resize(n_, rows);
-  solver_.remap_rows(std::span<const int>(row_remap_.data(),
-                                          static_cast<std::size_t>(previous_rows_)),
-                     rows);
+  solver_.remap_rows(
+      std::span<const int>(row_remap_.data(), static_cast<std::size_t>(previous_rows_)), rows);
   previous_pairs_ = world_->num_pairs();
   previous_rows_ = rows;
   std::copy_n(pair_row_.begin(), previous_pairs_, previous_pair_row_.begin());

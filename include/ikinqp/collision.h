@@ -35,10 +35,10 @@ struct ArmCollisionSpec {
 
 struct CollisionWorldConfig {
   std::vector<ArmCollisionSpec> arms;
-  std::vector<Shape> environment;   // fixed in the world, poses in the world frame [m]
-  int obstacle_capacity = 0;        // runtime obstacle slots (one shape each)
-  int obstacle_sets = 0;            // obstacle sets (perception frames)
-  int obstacle_set_capacity = 0;    // primitives per set
+  std::vector<Shape> environment;  // fixed in the world, poses in the world frame [m]
+  int obstacle_capacity = 0;       // runtime obstacle slots (one shape each)
+  int obstacle_sets = 0;           // obstacle sets (perception frames)
+  int obstacle_set_capacity = 0;   // primitives per set
   // Pairs evaluated per update, at most; 0: every pair that can exist (the paper's mode).
   int pair_capacity = 256;
   double influence_distance = 0.1;  // [m] d_infl: pairs farther apart are not evaluated
@@ -82,11 +82,11 @@ enum class GradientMode : std::uint8_t {
 
 // Per pair of the last update().
 struct PairState {
-  BodyRef body_a, body_b;         // current carriers (attachments change obstacle entries)
-  bool active = true;             // the pair exists now (always, for a pair of the list)
-  bool within_influence = false;  // d < d_infl
-  double distance = 0.0;          // [m] signed; +inf when the query was unsupported
-  int previous = -1;              // index of the same pair in the previous update, -1: absent
+  BodyRef body_a, body_b;          // current carriers (attachments change obstacle entries)
+  bool active = true;              // the pair exists now (always, for a pair of the list)
+  bool within_influence = false;   // d < d_infl
+  double distance = 0.0;           // [m] signed; +inf when the query was unsupported
+  int previous = -1;               // index of the same pair in the previous update, -1: absent
   double previous_distance = 0.0;  // [m] its distance then; +inf when absent
   Eigen::Vector3d point_a = Eigen::Vector3d::Zero();     // [m] witness on A (world)
   Eigen::Vector3d point_b = Eigen::Vector3d::Zero();     // [m] witness on B (world)
@@ -231,9 +231,9 @@ class CollisionWorld {
   std::vector<int> link_objects_;  // arm-link objects moved by a joint (depth > 0)
   std::vector<Mover> movers_;      // their segments this update
   std::vector<ObstacleSet> sets_;
-  std::vector<Shape> set_shapes_;                 // sets_ x set_capacity_, as given
-  std::vector<Eigen::Vector4d> set_bounds_;       // centre [m] and bounding radius, as given
-  std::vector<Candidate> candidates_;             // capacity pair_capacity
+  std::vector<Shape> set_shapes_;            // sets_ x set_capacity_, as given
+  std::vector<Eigen::Vector4d> set_bounds_;  // centre [m] and bounding radius, as given
+  std::vector<Candidate> candidates_;        // capacity pair_capacity
   int num_candidates_ = 0;
   bool heap_ = false;  // candidates_ is a max-heap of bounds (the list overflowed)
   std::vector<PairState> state_;

@@ -193,10 +193,10 @@ class Controller {
   QpSolver solver_;
   QpSolver soft_solver_;
   Eigen::VectorXd q_, v_, v_prev_, a_;
-  Eigen::VectorXd lb_free_, ub_free_;  // bounds without the acceleration terms [rad/s]
-  Eigen::VectorXd row_distance_;       // d of each collision row's pair this cycle [m]
-  std::vector<int> row_pair_;          // collision row -> pair of the world's list
-  std::vector<int> pair_row_;          // pair of this cycle -> row, -1: none
+  Eigen::VectorXd lb_free_, ub_free_;   // bounds without the acceleration terms [rad/s]
+  Eigen::VectorXd row_distance_;        // d of each collision row's pair this cycle [m]
+  std::vector<int> row_pair_;           // collision row -> pair of the world's list
+  std::vector<int> pair_row_;           // pair of this cycle -> row, -1: none
   std::vector<int> previous_pair_row_;  // the same for the previous cycle's pairs
   std::vector<int> row_remap_;          // previous row -> row (the solver's warm start)
   int previous_pairs_ = 0;

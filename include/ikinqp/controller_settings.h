@@ -42,11 +42,11 @@ struct ControllerSettings {
   bool broad_phase = true;  // false: every candidate pair is checked every cycle
   bool warm_start = true;   // start each QP from the previous working set
   Profile profile = Profile::kQuintic;
-  int qp_max_iterations = 500;       // working-set changes per solve
-  double qp_max_time = 5e-4;         // per solve [s]
-  int obstacle_capacity = 16;        // runtime obstacle slots
-  int obstacle_sets = 0;             // obstacle sets (perception frames)
-  int obstacle_set_capacity = 0;     // primitives per set
+  int qp_max_iterations = 500;    // working-set changes per solve
+  double qp_max_time = 5e-4;      // per solve [s]
+  int obstacle_capacity = 16;     // runtime obstacle slots
+  int obstacle_sets = 0;          // obstacle sets (perception frames)
+  int obstacle_set_capacity = 0;  // primitives per set
   // Pairs evaluated, and so collision rows, per cycle at most; 0: every pair that can exist.
   // When more are near, the nearest (by distance bound) are kept and the cycle says so.
   int pair_capacity = 256;

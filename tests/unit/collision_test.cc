@@ -142,8 +142,8 @@ std::vector<Shape> random_obstacles(std::mt19937& rng, int count) {
     if (i % 3 == 0) {
       Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
       pose.translation() = p;
-      pose.linear() = Eigen::AngleAxisd(x(rng) * 3.0, Eigen::Vector3d(1, 2, 3).normalized())
-                          .toRotationMatrix();
+      pose.linear() =
+          Eigen::AngleAxisd(x(rng) * 3.0, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
       out.push_back(Shape::box(pose, Eigen::Vector3d(s, 0.5 * s, 0.8 * s)));
     } else {
       out.push_back(Shape::sphere(p, s));
@@ -224,7 +224,8 @@ TEST(CollisionWorld, BroadPhaseNeverDropsAPairWithinInfluence) {
         const int link = m.link_index(link_name);
         if (m.link_depth(link) == 0) continue;
         const Shape ls = world_shape(
-            shape, broad.data[static_cast<std::size_t>(a)].link_pose[static_cast<std::size_t>(link)]);
+            shape,
+            broad.data[static_cast<std::size_t>(a)].link_pose[static_cast<std::size_t>(link)]);
         for (int s = 0; s < 3; ++s) {
           for (std::size_t e = 0; e < sets[static_cast<std::size_t>(s)].size(); ++e) {
             Shape os = sets[static_cast<std::size_t>(s)][e];
@@ -253,10 +254,11 @@ TEST(CollisionWorld, BroadPhaseNeverDropsAPairWithinInfluence) {
   EXPECT_GT(within, 1000);
   EXPECT_GT(set_pairs, 200);
   EXPECT_LT(checked_broad, checked_full / 10);
-  std::printf("narrow-phase pairs per update: broad %.1f, none %.1f; within d_infl %.1f (%.1f "
-              "with set primitives)\n",
-              static_cast<double>(checked_broad) / 120, static_cast<double>(checked_full) / 120,
-              static_cast<double>(within) / 120, static_cast<double>(set_pairs) / 120);
+  std::printf(
+      "narrow-phase pairs per update: broad %.1f, none %.1f; within d_infl %.1f (%.1f "
+      "with set primitives)\n",
+      static_cast<double>(checked_broad) / 120, static_cast<double>(checked_full) / 120,
+      static_cast<double>(within) / 120, static_cast<double>(set_pairs) / 120);
 }
 
 TEST(CollisionWorld, ObstacleLifecycle) {
