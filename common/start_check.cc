@@ -87,6 +87,7 @@ CollisionWorldConfig world_config(const Scenario& sc, std::vector<ArmModel> mode
   }
   for (const EnvironmentShape& e : sc.environment) c.environment.push_back(e.shape);
   c.obstacle_capacity = 0;  // no runtime obstacle exists at the start
+  c.pair_capacity = 0;      // every pair: none may be left out of the check
   // Only pairs closer than d_buff matter: the broad phase may skip the rest.
   c.influence_distance = sc.controller.d_buff;
   return c;
