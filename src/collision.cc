@@ -82,12 +82,7 @@ CollisionWorld::CollisionWorld(CollisionWorldConfig config)
       objects_.push_back(o);
     }
     for (const auto& [x, y] : spec.excluded) excluded[i].emplace_back(link(x), link(y));
-    Arm arm{spec.model,
-            dof_,
-            {},
-            ArmData(spec.model),
-            Eigen::VectorXd::Zero(spec.model.dof()),
-            Eigen::Matrix3Xd::Zero(3, spec.model.dof())};
+    Arm arm{spec.model, dof_, {}, ArmData(spec.model), Eigen::VectorXd::Zero(spec.model.dof())};
     // Link poses at q = 0 until the first update (used by attach).
     forward_kinematics(arm.model, arm.q_scratch, arm.scratch);
     arm.last_pose = arm.scratch.link_pose;
@@ -739,11 +734,9 @@ void CollisionWorld::gradient(int k, std::span<const ArmData> data, GradientRow 
     // d grows along n for A and against n for B: grad = n^T (Jp_A(p_a) - Jp_B(p_b)).
     auto add = [&](const BodyRef& body, const Eigen::Vector3d& point, double sign) {
       if (body.arm < 0) return;
-      Arm& arm = arms_[static_cast<std::size_t>(body.arm)];
-      point_jacobian(arm.model, data[static_cast<std::size_t>(body.arm)], body.link, point,
-                     arm.jac);
-      row.segment(arm.offset, arm.model.dof()).noalias() +=
-          sign * (st.normal.transpose() * arm.jac);
+      const Arm& arm = arms_[static_cast<std::size_t>(body.arm)];
+      add_directional_jacobian(arm.model, data[static_cast<std::size_t>(body.arm)], body.link,
+                               point, st.normal, sign, row.segment(arm.offset, arm.model.dof()));
     };
     add(ba, st.point_a, 1.0);
     add(bb, st.point_b, -1.0);

@@ -235,6 +235,20 @@ void point_jacobian(const ArmModel& model, const ArmData& data, int link,
   fill_linear(model, data, model.link(link).last_dof, point, jac);
 }
 
+void add_directional_jacobian(
+    const ArmModel& model, const ArmData& data, int link, const Eigen::Vector3d& point,
+    const Eigen::Vector3d& direction, double sign,
+    Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> row) noexcept {
+  const int last = model.link(link).last_dof;
+  for (int j = 0; j <= last; ++j) {
+    const Eigen::Vector3d a = data.joint_axis.col(j);
+    // d . (a x r) = a . (r x d)
+    row[j] += sign * (model.joint(j).type == JointType::kPrismatic
+                          ? a.dot(direction)
+                          : a.dot((point - data.joint_origin.col(j)).cross(direction)));
+  }
+}
+
 void compute_link_jacobians(const ArmModel& model, ArmData& data) noexcept {
   for (int i = 0; i < model.num_links(); ++i) {
     frame_jacobian(model, data, i, data.link_jacobian[static_cast<std::size_t>(i)]);

@@ -161,7 +161,6 @@ class CollisionWorld {
     std::vector<Eigen::Isometry3d> last_pose;  // link poses of the last update
     ArmData scratch;                           // finite differences
     Eigen::VectorXd q_scratch;
-    Eigen::Matrix3Xd jac;  // point Jacobian scratch
   };
   struct Object {
     BodyRef body;

@@ -115,6 +115,13 @@ inline void tip_jacobian(const ArmModel& model, const ArmData& data,
 void point_jacobian(const ArmModel& model, const ArmData& data, int link,
                     const Eigen::Vector3d& point, Eigen::Ref<Eigen::MatrixXd> jac) noexcept;
 
+// direction' times that Jacobian, added into row (size dof, scaled by sign): the rate of the
+// point's motion along direction per joint, without forming the 3 x dof matrix.
+void add_directional_jacobian(const ArmModel& model, const ArmData& data, int link,
+                              const Eigen::Vector3d& point, const Eigen::Vector3d& direction,
+                              double sign,
+                              Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> row) noexcept;
+
 // Fills data.link_jacobian for every link (after forward_kinematics).
 void compute_link_jacobians(const ArmModel& model, ArmData& data) noexcept;
 

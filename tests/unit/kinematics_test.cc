@@ -241,8 +241,16 @@ TEST_F(KinematicsVsMujoco, FramesAndJacobiansMatchOnRandomConfigurations) {
       std::vector<mjtNum> jpp(static_cast<std::size_t>(3 * nv));
       mj_jac(mj_.m(), mj_.d(), jpp.data(), nullptr, p.data(), b);
       point_jacobian(arm_, data_, l, p, jp);
+      // Along a random direction, against MuJoCo's point Jacobian (added twice: once with
+      // sign 2 onto a row holding -1 per joint, so the sum is 2 d'J - 1).
+      const Eigen::Vector3d dir = Eigen::Vector3d::Random();
+      Eigen::RowVectorXd along = Eigen::RowVectorXd::Constant(7, -1.0);
+      add_directional_jacobian(arm_, data_, l, p, dir, 2.0, along);
       for (int j = 0; j < 7; ++j) {
         const auto c = static_cast<std::size_t>(dof_[static_cast<std::size_t>(j)]);
+        double mj_along = 0.0;
+        for (int r = 0; r < 3; ++r) mj_along += dir[r] * jpp[static_cast<std::size_t>(r * nv) + c];
+        worst_jac = std::max(worst_jac, std::abs(along[j] - (2.0 * mj_along - 1.0)));
         for (int r = 0; r < 3; ++r) {
           const auto rr = static_cast<std::size_t>(r * nv);
           worst_jac = std::max(worst_jac, std::abs(jac(r, j) - jacp[rr + c]));
