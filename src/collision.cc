@@ -43,6 +43,7 @@ const char* obstacle_status_name(ObstacleStatus status) noexcept {
 
 CollisionWorld::CollisionWorld(CollisionWorldConfig config)
     : cell_(config.grid_cell),
+      grid_radius_(config.grid_obstacle_radius),
       set_capacity_(config.obstacle_set_capacity),
       d_infl_(config.influence_distance),
       broad_phase_(config.broad_phase) {
@@ -53,8 +54,10 @@ CollisionWorld::CollisionWorld(CollisionWorldConfig config)
   if (!(config.influence_distance >= 0.0)) {
     throw std::invalid_argument("CollisionWorld: influence distance must be >= 0 [m]");
   }
-  if (!(config.grid_cell > 0.0) || !std::isfinite(config.grid_cell)) {
-    throw std::invalid_argument("CollisionWorld: grid cell must be > 0 [m]");
+  if (!(config.grid_cell > 0.0) || !std::isfinite(config.grid_cell) ||
+      !(config.grid_obstacle_radius >= 0.0) || !std::isfinite(config.grid_obstacle_radius)) {
+    throw std::invalid_argument(
+        "CollisionWorld: grid cell must be > 0, its obstacle radius >= 0 [m]");
   }
   // Excluded link pairs per arm, as indices.
   std::vector<std::vector<std::pair<int, int>>> excluded(config.arms.size());
@@ -166,9 +169,9 @@ CollisionWorld::CollisionWorld(CollisionWorldConfig config)
   key_distance_.assign(table, kInf);
   key_stamp_.assign(table, 0);
 
-  // The grid holds obstacles up to cell / 2 in bounding radius; each link goes into every cell its
-  // segment's box, widened by its radius, d_infl and that radius, touches.
-  grid_margin_ = d_infl_ + 0.5 * cell_;
+  // The grid holds obstacles up to grid_radius_ in bounding radius; each link goes into every cell
+  // its segment's box, widened by its radius, d_infl and that radius, touches.
+  grid_margin_ = d_infl_ + grid_radius_;
   if (broad_phase_ && std::isfinite(d_infl_)) {
     std::size_t entries = 0;
     for (int o : link_objects_) {
@@ -541,6 +544,13 @@ std::uint64_t cell_key(std::int64_t x, std::int64_t y, std::int64_t z) noexcept 
          ((static_cast<std::uint64_t>(z) & kMask) << 42);
 }
 
+// floor() to an integer without libm's call (the baseline x86-64 target has no rounding
+// instruction); v is finite and within +-2^62.
+std::int64_t floor_int(double v) noexcept {
+  const auto i = static_cast<std::int64_t>(v);
+  return i - (v < static_cast<double>(i) ? 1 : 0);
+}
+
 std::size_t cell_hash(std::uint64_t key) noexcept {
   return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ULL) >> 32);
 }
@@ -559,12 +569,8 @@ void CollisionWorld::build_grid() noexcept {
     const Eigen::Vector3d widen = Eigen::Vector3d::Constant(mv.radius + grid_margin_);
     const Eigen::Vector3d lo = (mv.p0.cwiseMin(mv.p0 + mv.axis) - widen) / cell_;
     const Eigen::Vector3d hi = (mv.p0.cwiseMax(mv.p0 + mv.axis) + widen) / cell_;
-    const auto x0 = static_cast<std::int64_t>(std::floor(lo.x()));
-    const auto y0 = static_cast<std::int64_t>(std::floor(lo.y()));
-    const auto z0 = static_cast<std::int64_t>(std::floor(lo.z()));
-    const auto x1 = static_cast<std::int64_t>(std::floor(hi.x()));
-    const auto y1 = static_cast<std::int64_t>(std::floor(hi.y()));
-    const auto z1 = static_cast<std::int64_t>(std::floor(hi.z()));
+    const std::int64_t x0 = floor_int(lo.x()), y0 = floor_int(lo.y()), z0 = floor_int(lo.z());
+    const std::int64_t x1 = floor_int(hi.x()), y1 = floor_int(hi.y()), z1 = floor_int(hi.z());
     for (std::int64_t x = x0; x <= x1; ++x) {
       for (std::int64_t y = y0; y <= y1; ++y) {
         for (std::int64_t z = z0; z <= z1; ++z) {
@@ -589,9 +595,7 @@ void CollisionWorld::build_grid() noexcept {
 // The links in the obstacle's cell: each link is there once if the obstacle can be within d_infl.
 void CollisionWorld::query_grid(int object, const Eigen::Vector3d& centre, double radius) noexcept {
   const Eigen::Vector3d c = centre / cell_;
-  const std::uint64_t key = cell_key(static_cast<std::int64_t>(std::floor(c.x())),
-                                     static_cast<std::int64_t>(std::floor(c.y())),
-                                     static_cast<std::int64_t>(std::floor(c.z())));
+  const std::uint64_t key = cell_key(floor_int(c.x()), floor_int(c.y()), floor_int(c.z()));
   const std::size_t b = cell_hash(key) & (grid_head_.size() - 1);
   if (grid_stamp_[b] != grid_epoch_) return;
   for (int e = grid_head_[b]; e >= 0; e = grid_next_[static_cast<std::size_t>(e)]) {
@@ -626,9 +630,8 @@ void CollisionWorld::collect_obstacle_pairs() noexcept {
   if (free == 0) return;
   const bool grid = !grid_head_.empty() && free >= kGridMinObstacles;
   if (grid) build_grid();
-  const double grid_radius = 0.5 * cell_;
   const auto visit = [&](int object, const Eigen::Vector3d& centre, double radius) {
-    if (grid && radius <= grid_radius) {
+    if (grid && radius <= grid_radius_) {
       query_grid(object, centre, radius);
     } else {
       test_movers(object, centre, radius);

@@ -43,9 +43,11 @@ struct CollisionWorldConfig {
   int pair_capacity = 256;
   double influence_distance = 0.1;  // [m] d_infl: pairs farther apart are not evaluated
   bool broad_phase = true;          // false: every existing pair goes to the narrow phase
-  // Hash-grid cell [m]; runtime obstacles with a bounding radius above half of it are checked
-  // against every link instead.
-  double grid_cell = 0.4;
+  double grid_cell = 0.3;           // hash-grid cell [m]
+  // Runtime obstacles up to this bounding radius go through the grid [m]; larger ones are checked
+  // against every link (perception primitives are small: a larger bound widens every link's
+  // region of cells).
+  double grid_obstacle_radius = 0.1;
 };
 
 enum class BodyKind : std::uint8_t { kArmLink, kWorld, kObstacle, kObstacleSet };
@@ -253,6 +255,7 @@ class CollisionWorld {
   std::uint32_t grid_epoch_ = 0;
   double cell_ = 0.4;
   double grid_margin_ = 0.0;  // d_infl + the largest radius of an obstacle in the grid
+  double grid_radius_ = 0.1;  // that radius [m]
   int set_capacity_ = 0;
   int first_slot_object_ = 0;
   int dof_ = 0;

@@ -138,7 +138,7 @@ std::vector<Shape> random_obstacles(std::mt19937& rng, int count) {
   std::vector<Shape> out;
   for (int i = 0; i < count; ++i) {
     const Eigen::Vector3d p(x(rng), x(rng), z(rng));
-    const double s = i % 17 == 0 ? 4.0 * size(rng) : size(rng);  // some beyond cell / 2
+    const double s = i % 17 == 0 ? 4.0 * size(rng) : size(rng);  // some beyond grid_obstacle_radius
     if (i % 3 == 0) {
       Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
       pose.translation() = p;
