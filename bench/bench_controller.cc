@@ -80,7 +80,7 @@ void run_cycles(benchmark::State& state, const std::string& name, bool paper) {
   state.counters["NAC"] = nac / n;
   state.counters["rows"] = rows / n;
   state.counters["pairs_checked"] = checked / n;
-  state.counters["candidate_pairs"] = c->collision_world().num_pairs();
+  state.counters["pair_capacity"] = c->collision_world().pair_capacity();
   medians()[name + (paper ? "/paper" : "/fast")] = median;
 }
 
