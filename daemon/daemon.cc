@@ -468,13 +468,8 @@ void Daemon::fill_replay_record() noexcept {
   status_.waypoint_hash = static_cast<std::int64_t>(tag(LcmIo::Channel::kWaypoint).hash);
   status_.obstacle_seq = tag(LcmIo::Channel::kObstacle).seq;
   status_.obstacle_hash = static_cast<std::int64_t>(tag(LcmIo::Channel::kObstacle).hash);
-  // The solver's time cap, or the widening steps skipped once the cycle had used one cap.
-  const CycleStats& st = controller_->stats();
-  const bool widened = st.outcome == CycleOutcome::kAccelerationRelaxed;
-  status_.time_capped =
-      controller_ran_ &&
-      (st.qp_status == QpStatus::kTimeLimit || st.fallback_status == QpStatus::kTimeLimit ||
-       (widened && st.cycle_time > controller_->settings().qp_max_time));
+  // A solve stopped by its time cap: the one thing in a cycle that depends on the machine.
+  status_.time_capped = controller_ran_ && controller_->stats().time_limited;
 }
 
 template <typename Message>

@@ -576,6 +576,7 @@ bool Controller::solve_softened() noexcept {
   const QpStatus status = soft_solver_.solve(soft_qp_);
   stats_.fallback_status = status;
   stats_.solve_time += soft_solver_.result().solve_time;
+  stats_.time_limited = stats_.time_limited || status == QpStatus::kTimeLimit;
   if (status != QpStatus::kOptimal) return false;
   stats_.slack = soft_solver_.result().x()[n_];
   stats_.nwsr = soft_solver_.result().nwsr;
@@ -597,6 +598,7 @@ CycleOutcome Controller::update(const CycleInput& input) noexcept {
   stats_.reason = "";
   stats_.acceleration_scale = 1.0;
   stats_.jerk_relaxed = false;
+  stats_.time_limited = false;
   if (!apply_tracking_policy(input)) solve_cycle(start);
   world_->advance_obstacles(dt_);  // where the obstacles will be at the next cycle
   ++stats_.cycle;
@@ -626,58 +628,23 @@ bool Controller::apply_tracking_policy(const CycleInput& input) noexcept {
   return false;
 }
 
+// Every decision of a cycle depends on its inputs only, never on how long it took: the replay
+// (tools/replay) reruns it offline. The time a cycle can take is bounded by the fixed number of
+// solves below, each capped by max_iterations (and qp_max_time, the flagged last resort).
 void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexcept {
   compute_kinematics();
   for (Arm& arm : arms_) arm.trajectory.step(dt_, arm.tip, arm.desired);
   fill_qp();
   stats_.build_time = seconds_since(start);
 
-  QpStatus status = solver_.solve(qp_);
+  stats_.solve_time = 0.0;
+  QpStatus status = solve_qp();
   stats_.qp_status = status;
   stats_.fallback_status = QpStatus::kOptimal;
-  stats_.solve_time = solver_.result().solve_time;
   const CycleOutcome entry = stats_.outcome;  // kTrackingFault stays the cycle's outcome
-  if (settings_.jerk_limit > 0.0) {
-    // The joints' profiles and cap are widened step by step (the acceleration jumps no more than
-    // the constraints make it), last only the hard constraints are left. Every step is flagged.
-    for (const double scale : kJerkScales) {
-      if (!smooth_active_ || status == QpStatus::kOptimal) break;
-      if (scale == 1.0 || seconds_since(start) > settings_.qp_max_time) continue;
-      apply_acceleration_bounds(1.0);
-      fill_smooth_bounds(scale);
-      smooth_joints_relaxed_ = n_;  // every joint's jerk bound is wider this cycle
-      status = solver_.solve(qp_);
-      stats_.solve_time += solver_.result().solve_time;
-    }
-    if (smooth_active_ && status != QpStatus::kOptimal) {
-      use_hard_constraints();
-      status = solver_.solve(qp_);
-      stats_.solve_time += solver_.result().solve_time;
-    }
-    stats_.jerk_relaxed = !smooth_active_ || smooth_joints_relaxed_ > 0;
-    if (stats_.jerk_relaxed) {
-      if (entry == CycleOutcome::kOk) stats_.outcome = CycleOutcome::kAccelerationRelaxed;
-      stats_.reason = smooth_active_ ? "jerk bound relaxed: widened this cycle"
-                                     : "jerk bound relaxed: solved with the hard constraints only";
-    }
-  }
+  if (settings_.jerk_limit > 0.0) status = relax_jerk(status, entry);
   if (status != QpStatus::kOptimal && settings_.acceleration_limit > 0.0) {
-    // Acceleration bounds go first: position and velocity limits and clearances never do. They
-    // are widened step by step, so v jumps no more than the other constraints make it.
-    for (const double scale : kAccelerationScales) {
-      // Each step is a solve: once the cycle has spent one solve's time cap, skip to the last.
-      if (!std::isinf(scale) && seconds_since(start) > settings_.qp_max_time) continue;
-      apply_acceleration_bounds(scale);
-      status = solver_.solve(qp_);
-      stats_.solve_time += solver_.result().solve_time;
-      stats_.acceleration_scale = scale;
-      if (status == QpStatus::kOptimal) break;
-    }
-    stats_.fallback_status = status;
-    if (entry == CycleOutcome::kOk) stats_.outcome = CycleOutcome::kAccelerationRelaxed;
-    stats_.reason = std::isinf(stats_.acceleration_scale)
-                        ? "QP infeasible with acceleration bounds: solved without them"
-                        : "QP infeasible with acceleration bounds: solved with them widened";
+    status = relax_acceleration(entry);
   }
   if (status == QpStatus::kOptimal) {
     stats_.nwsr = solver_.result().nwsr;
@@ -694,6 +661,55 @@ void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexce
     v_.setZero();
     integrate(v_);
   }
+}
+
+QpStatus Controller::solve_qp() noexcept {
+  const QpStatus status = solver_.solve(qp_);
+  stats_.solve_time += solver_.result().solve_time;
+  stats_.time_limited = stats_.time_limited || status == QpStatus::kTimeLimit;
+  return status;
+}
+
+// The joints' profiles and cap are widened step by step (the acceleration jumps no more than the
+// constraints make it), last only the hard constraints are left. Every step is flagged.
+QpStatus Controller::relax_jerk(QpStatus status, CycleOutcome entry) noexcept {
+  for (const double scale : kJerkScales) {
+    if (!smooth_active_ || status == QpStatus::kOptimal) break;
+    if (scale == 1.0) continue;
+    apply_acceleration_bounds(1.0);
+    fill_smooth_bounds(scale);
+    smooth_joints_relaxed_ = n_;  // every joint's jerk bound is wider this cycle
+    status = solve_qp();
+  }
+  if (smooth_active_ && status != QpStatus::kOptimal) {
+    use_hard_constraints();
+    status = solve_qp();
+  }
+  stats_.jerk_relaxed = !smooth_active_ || smooth_joints_relaxed_ > 0;
+  if (stats_.jerk_relaxed) {
+    if (entry == CycleOutcome::kOk) stats_.outcome = CycleOutcome::kAccelerationRelaxed;
+    stats_.reason = smooth_active_ ? "jerk bound relaxed: widened this cycle"
+                                   : "jerk bound relaxed: solved with the hard constraints only";
+  }
+  return status;
+}
+
+// Acceleration bounds go first: position and velocity limits and clearances never do. They are
+// widened step by step, so v jumps no more than the other constraints make it.
+QpStatus Controller::relax_acceleration(CycleOutcome entry) noexcept {
+  QpStatus status = QpStatus::kInfeasible;
+  for (const double scale : kAccelerationScales) {
+    apply_acceleration_bounds(scale);
+    status = solve_qp();
+    stats_.acceleration_scale = scale;
+    if (status == QpStatus::kOptimal) break;
+  }
+  stats_.fallback_status = status;
+  if (entry == CycleOutcome::kOk) stats_.outcome = CycleOutcome::kAccelerationRelaxed;
+  stats_.reason = std::isinf(stats_.acceleration_scale)
+                      ? "QP infeasible with acceleration bounds: solved without them"
+                      : "QP infeasible with acceleration bounds: solved with them widened";
+  return status;
 }
 
 }  // namespace ikinqp

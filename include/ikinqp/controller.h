@@ -86,6 +86,9 @@ struct CycleStats {
   // Smooth reference (jerk_limit): true when this cycle was solved without the jerk bound and
   // the jerk-limited braking profiles (the outcome is then kAccelerationRelaxed).
   bool jerk_relaxed = false;
+  // A solve of this cycle stopped at qp_max_time: the only input of a cycle that is not in the
+  // log (the machine's speed), so a replay may differ from it.
+  bool time_limited = false;
 };
 
 class Controller {
@@ -163,6 +166,9 @@ class Controller {
   // Tracking check of update(); true when the cycle is done (held).
   bool apply_tracking_policy(const CycleInput& input) noexcept;
   void solve_cycle(std::chrono::steady_clock::time_point start) noexcept;
+  QpStatus solve_qp() noexcept;  // solver_ on qp_, its time added to the cycle's
+  QpStatus relax_jerk(QpStatus status, CycleOutcome entry) noexcept;
+  QpStatus relax_acceleration(CycleOutcome entry) noexcept;
   void fill_qp() noexcept;
   void fill_cost() noexcept;
   void fill_bounds() noexcept;

@@ -14,7 +14,7 @@ mkdir -p "$dir"
 log=$dir/$mode.lcmlog
 # Under ASan + UBSan (IKINQP_SANITIZED=1, set by tests/report/CMakeLists.txt) building the two-arm
 # QP alone takes about 1 ms, more than qp_max_time (0.5 ms; the loader allows at most one 1 ms
-# period): the live run's clock then shapes cycles (widening steps skipped, solves capped) that
+# period): the live run's clock then shapes cycles (solves stopped at their cap) that
 # the replay, which has no time caps, does not repeat. There a differing replay (exit 1) is
 # reported and accepted; every other check holds.
 sanitized=${IKINQP_SANITIZED:-0}
