@@ -279,6 +279,25 @@ void read_weights(MapReader& r, double rate, ControllerConfig& c) {
                             {.lo = 0.0, .hi = limits::kMaxSlackWeight, .lo_open = true});
 }
 
+// Reach and waypoint outcomes (issue 13): goal search, joint legs, climbing out of the buffer.
+void read_reach(MapReader& r, ControllerConfig& c) {
+  const Range length{.lo = 0.0, .hi = kWorkspaceBound, .unit = "m", .lo_open = true};
+  const Range angle{.lo = 0.0, .hi = limits::kMaxAngle, .unit = "rad", .lo_open = true};
+  c.escape_speed =
+      r.number("escape_speed", c.escape_speed,
+               {.lo = 0.0, .hi = limits::kMaxEscapeSpeed, .unit = "m/s", .lo_open = true});
+  c.goal_search_budget = static_cast<int>(
+      r.integer("goal_search_budget", c.goal_search_budget, 0, limits::kMaxGoalSearchBudget));
+  c.goal_clearance =
+      r.number("goal_clearance", c.goal_clearance, {.lo = 0.0, .hi = kWorkspaceBound, .unit = "m"});
+  c.stall_position = r.number("stall_position", c.stall_position, length);
+  c.stall_orientation = r.number("stall_orientation", c.stall_orientation, angle);
+  c.joint_leg_weight = r.number("joint_leg_weight", c.joint_leg_weight,
+                                {.lo = 0.0, .hi = limits::kMaxWeight, .lo_open = true});
+  c.reach_position = r.number("reach_position", c.reach_position, length);
+  c.reach_orientation = r.number("reach_orientation", c.reach_orientation, angle);
+}
+
 // dump_qp: a file (relative to the scenario) in an existing directory; empty = off.
 std::string read_dump_path(MapReader& r, const std::string& scenario_path, std::string path) {
   path = r.text("dump_qp", path);
@@ -343,6 +362,7 @@ void read_controller(MapReader r, const Scenario& sc, ControllerConfig& c) {
       "tracking_policy", {{"resync", TrackingPolicy::kResync}, {"hold", TrackingPolicy::kHold}},
       c.tracking_policy);
   c.dump_qp = read_dump_path(r, sc.path, c.dump_qp);
+  read_reach(r, c);
   r.finish();
 }
 

@@ -1,5 +1,6 @@
 #include "start_check.h"
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -87,12 +88,13 @@ CollisionWorldConfig world_config(const Scenario& sc, std::vector<ArmModel> mode
   }
   for (const EnvironmentShape& e : sc.environment) c.environment.push_back(e.shape);
   c.obstacle_capacity = 0;  // no runtime obstacle exists at the start
-  // Only pairs closer than d_buff matter: the broad phase may skip the rest.
-  c.influence_distance = sc.controller.d_buff;
+  // Only pairs in contact matter: the broad phase may skip the rest (but not 0: d_infl > 0).
+  c.influence_distance = std::max(sc.controller.d_buff, 1e-3);
   return c;
 }
 
-// Every candidate pair the controller will have a row for is at least d_buff apart at q_init.
+// No candidate pair the controller will have a row for penetrates at q_init. Pairs within
+// d_buff are allowed: the controller climbs out of the buffer at escape_speed (and reports it).
 void check_clearance(const Scenario& sc, std::vector<ArmModel> models) {
   std::unique_ptr<CollisionWorld> world;
   try {
@@ -111,15 +113,15 @@ void check_clearance(const Scenario& sc, std::vector<ArmModel> models) {
   int worst = -1;
   for (int k = 0; k < world->num_pairs(); ++k) {
     const PairState& p = world->pair(k);
-    if (!p.active || !(p.distance < sc.controller.d_buff)) continue;
+    if (!p.active || !(p.distance < 0.0)) continue;
     if (worst < 0 || p.distance < world->pair(worst).distance) worst = k;
   }
   if (worst < 0) return;
   const PairState& p = world->pair(worst);
   fail(sc, arm_key(static_cast<std::size_t>(p.body_a.arm), "q_init"),
        "pair '" + body_name(sc, *world, p.body_a) + "|" + body_name(sc, *world, p.body_b) +
-           "' is " + format_number(p.distance) +
-           " m apart, below controller.d_buff = " + format_number(sc.controller.d_buff) + " m");
+           "' is " + format_number(p.distance) + " m apart: in penetration (below d_buff = " +
+           format_number(sc.controller.d_buff) + " m is allowed, the controller climbs out)");
 }
 
 }  // namespace

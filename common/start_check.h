@@ -15,9 +15,9 @@ namespace ikinqp::config {
 
 // Each arm: the chain root_link..tip_link has 1..kMaxArmDof joints with names of at most
 // kMaxNameLength bytes; q_init (and q_posture) has one value per joint, within the joint limits
-// (continuous joints within limits::kMaxContinuousAngle). Then every candidate pair of the
-// controller (arm-arm and arm-environment, less parent-child and excluded pairs) is at least
-// controller.d_buff apart at q_init. Throws ConfigError naming the key, the joint (name, value,
+// (continuous joints within limits::kMaxContinuousAngle). Then no candidate pair of the
+// controller (arm-arm and arm-environment, less parent-child and excluded pairs) penetrates at
+// q_init (closer than controller.d_buff is allowed: the controller climbs out of the buffer). Throws ConfigError naming the key, the joint (name, value,
 // limits) or the pair (the controller's pair name, distance).
 void check_arms(const Scenario& scenario);
 

@@ -98,8 +98,20 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
   status_.num_refusal_codes = protocol::kNumRefusals;
   status_.refusals.assign(static_cast<std::size_t>(protocol::kNumRefusals), 0);
   // Encoding buffer: the larger message with every string at its full capacity.
-  const auto strings = {&status_.reason, &status_.min_pair, &status_.last_rejection,
-                        &status_.last_obstacle_jump};
+  const auto n = static_cast<std::size_t>(arms);
+  status_.waypoint_id.assign(n, 0);
+  status_.waypoint_progress.assign(n, 0.0);
+  status_.goal_search.assign(n, std::int8_t{ikinqp::status_t::GOAL_NONE});
+  status_.joint_leg.assign(n, 0);
+  status_.inside_buffer.assign(n, 0);
+  status_.waypoint_ends.assign(n, 0);
+  status_.ended_id.assign(n, 0);
+  status_.waypoint_outcome.assign(n, std::int8_t{ikinqp::status_t::WAYPOINT_NONE});
+  status_.ended_distance.assign(n, 0.0);
+  status_.ended_pair.assign(n, std::string());
+  std::vector<std::string*> strings = {&status_.reason, &status_.min_pair, &status_.last_rejection,
+                                       &status_.last_obstacle_jump};
+  for (std::string& s : status_.ended_pair) strings.push_back(&s);
   for (std::string* s : strings) s->assign(kStringCapacity, 'x');
   buffer_.resize(
       static_cast<std::size_t>(std::max(status_.getEncodedSize(), command_.getEncodedSize())));
@@ -459,7 +471,30 @@ void Daemon::fill_status() noexcept {
         so3_log(want.rotation * ref.linear().transpose()).norm();
     status_.waypoints_queued[i] = controller_->waypoints_queued(k);
   }
+  fill_waypoint_outcomes();
   fill_replay_record();
+}
+
+void Daemon::fill_waypoint_outcomes() noexcept {
+  status_.pairs_inside_buffer = controller_ran_ ? controller_->stats().pairs_inside_buffer : 0;
+  for (int k = 0; k < controller_->num_arms(); ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    const WaypointProgress& p = controller_->waypoint_progress(k);
+    status_.waypoint_id[i] = p.id;
+    status_.waypoint_progress[i] = p.progress;
+    status_.goal_search[i] = protocol::wire(p.goal);
+    status_.joint_leg[i] = p.joint_leg ? 1 : 0;
+    status_.inside_buffer[i] = p.inside_buffer ? 1 : 0;
+    status_.waypoint_ends[i] = p.outcomes;
+    status_.ended_id[i] = p.outcome_id;
+    status_.waypoint_outcome[i] = protocol::wire(p.outcome);
+    status_.ended_distance[i] = p.outcome_distance;
+    if (p.blocking_pair >= 0) {
+      pair_name(p.blocking_pair, status_.ended_pair[i]);
+    } else {
+      status_.ended_pair[i].clear();
+    }
+  }
 }
 
 void Daemon::fill_replay_record() noexcept {

@@ -78,6 +78,7 @@ class Daemon {
   void reject(const Rejection& why) noexcept;
   void fill_command() noexcept;
   void fill_status() noexcept;
+  void fill_waypoint_outcomes() noexcept;
   void fill_replay_record() noexcept;
   template <typename Message>
   void publish(const std::string& channel, const Message& msg) noexcept;

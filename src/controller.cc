@@ -112,6 +112,20 @@ const char* to_string(CycleOutcome outcome) noexcept {
   return "unknown";
 }
 
+const char* to_string(WaypointOutcome outcome) noexcept {
+  switch (outcome) {
+    case WaypointOutcome::kNone:
+      return "none";
+    case WaypointOutcome::kReached:
+      return "reached";
+    case WaypointOutcome::kUnreachable:
+      return "unreachable";
+    case WaypointOutcome::kBlocked:
+      return "blocked";
+  }
+  return "unknown";
+}
+
 Controller::Controller(const std::vector<ArmDescription>& arms,
                        const std::vector<WorldShape>& environment,
                        const ControllerSettings& settings, double dt)
@@ -179,9 +193,15 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   }
   data_.reserve(arms_.size());
   for (std::size_t i = 0; i < arms_.size(); ++i) {
-    arms_[i].model = &world_->arm(static_cast<int>(i));
-    data_.emplace_back(*arms_[i].model);
+    Arm& arm = arms_[i];
+    arm.model = &world_->arm(static_cast<int>(i));
+    data_.emplace_back(*arm.model);
+    check_data_.emplace_back(*arm.model);
+    arm.goal_ik.emplace(*arm.model, GoalIkSettings{});
+    arm.q_goal = Eigen::VectorXd::Zero(arm.dof);
+    arm.q_leg_start = Eigen::VectorXd::Zero(arm.dof);
   }
+  arm_inside_.assign(arms_.size(), 0);
   auto body_name = [&](const BodyRef& b) {
     switch (b.kind) {
       case BodyKind::kArmLink:
@@ -248,6 +268,12 @@ int Controller::waypoints_queued(int arm) const noexcept {
 const std::string& Controller::pair_name(int pair) const noexcept {
   return pair_names_[static_cast<std::size_t>(pair)];
 }
+const WaypointProgress& Controller::waypoint_progress(int arm) const noexcept {
+  return arms_[static_cast<std::size_t>(arm)].progress;
+}
+const Eigen::VectorXd& Controller::goal_configuration(int arm) const noexcept {
+  return arms_[static_cast<std::size_t>(arm)].q_goal;
+}
 
 void Controller::reset(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
   q_ = q;
@@ -259,6 +285,8 @@ void Controller::reset(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
   for (Arm& arm : arms_) {
     arm.trajectory.reset(arm.tip);
     arm.desired = arm.trajectory.last();
+    arm.progress = WaypointProgress{};
+    arm.segments_seen = arm.trajectory.segments_started();
     if (arm.posture_given.empty()) {
       arm.q_posture = q_.segment(arm.offset, arm.dof);
     } else {
@@ -282,6 +310,7 @@ void Controller::resync(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
   for (Arm& arm : arms_) {
     arm.trajectory.restart(arm.tip);
     arm.desired = arm.trajectory.last();
+    arm.progress.joint_leg = false;  // the segment starts again, and so does its search
   }
 }
 
@@ -309,6 +338,10 @@ void Controller::fill_cost() noexcept {
   H.setZero();
   const double diag = settings_.damping + settings_.smoothing + settings_.posture;
   for (Arm& arm : arms_) {
+    if (arm.progress.joint_leg) {
+      fill_leg_cost(arm);
+      continue;
+    }
     const int o = arm.offset;
     const int k = arm.dof;
     const PoseSample& d = arm.desired;
@@ -407,6 +440,8 @@ void Controller::fill_collision_rows() noexcept {
   stats_.collision_rows = 0;
   stats_.min_distance = kInf;
   stats_.min_pair = -1;
+  stats_.pairs_inside_buffer = 0;
+  for (char& inside : arm_inside_) inside = 0;
   for (int k = 0; k < world_->num_pairs(); ++k) {
     const PairState& p = world_->pair(k);
     if (!p.within_influence) {
@@ -428,6 +463,15 @@ void Controller::fill_collision_rows() noexcept {
     double approach = settings_.xi * gap;  // allowed closing speed [m/s]; < 0 pushes apart
     if (settings_.collision_deceleration > 0.0 && gap > 0.0) {
       approach = std::fmin(approach, braking_speed(settings_.collision_deceleration, gap, dt_));
+    }
+    if (gap < 0.0) {
+      // Inside the buffer the damper asks xi (d_buff - d), beyond any joint speed for a deep
+      // start: the pair climbs out at escape_speed at most, a rate the joints can give.
+      approach = std::fmax(approach, -settings_.escape_speed);
+      ++stats_.pairs_inside_buffer;
+      for (const BodyRef* b : {&p.body_a, &p.body_b}) {
+        if (b->arm >= 0) arm_inside_[static_cast<std::size_t>(b->arm)] = 1;
+      }
     }
     lbA[k] = -approach - d_dot_obstacle;
     ubA[k] = kInf;
@@ -591,9 +635,14 @@ bool Controller::apply_tracking_policy(const CycleInput& input) noexcept {
 }
 
 void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexcept {
+  search_goals();
   compute_kinematics();
-  for (Arm& arm : arms_) arm.trajectory.step(dt_, arm.tip, arm.desired);
+  for (Arm& arm : arms_) {
+    arm.trajectory.step(dt_, arm.tip, arm.desired);
+    track_segment(arm);
+  }
   fill_qp();
+  for (std::size_t i = 0; i < arms_.size(); ++i) arms_[i].progress.inside_buffer = arm_inside_[i];
   stats_.build_time = seconds_since(start);
 
   QpStatus status = solver_.solve(qp_);

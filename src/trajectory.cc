@@ -119,9 +119,11 @@ void PoseTrajectory::start_segment(const Eigen::Isometry3d& from) noexcept {
   dw_ = so3_log(r0_.transpose() * w.orientation.toRotationMatrix());
   t_ = 0.0;
   segment_started_ = true;
+  ++segments_started_;
 }
 
 void PoseTrajectory::step(double dt, const Eigen::Isometry3d& current, PoseSample& out) noexcept {
+  ended_ = false;
   if (count_ > 0 && !segment_started_) start_segment(current);
   if (!segment_started_) {  // nothing to do: hold the last desired pose
     last_.linear_velocity.setZero();
@@ -145,6 +147,8 @@ void PoseTrajectory::step(double dt, const Eigen::Isometry3d& current, PoseSampl
   if (done) {  // goal reached: zero terminal velocity, next waypoint at the next step
     last_.linear_velocity.setZero();
     last_.angular_velocity.setZero();
+    ended_waypoint_ = queue_[static_cast<std::size_t>(head_)];
+    ended_ = true;
     pop();
   }
   out = last_;

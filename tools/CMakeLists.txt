@@ -7,7 +7,7 @@ add_library(ikinqp_state_clock STATIC state_clock.cc)
 target_include_directories(ikinqp_state_clock PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ikinqp_state_clock PUBLIC ikinqp_lcmtypes PRIVATE ikinqp_protocol ikinqp_warnings)
 
-add_executable(ikinqp-waypoints waypoints_main.cc)
+add_executable(ikinqp-waypoints waypoints_main.cc outcome_listener.cc)
 target_link_libraries(ikinqp-waypoints PRIVATE ikinqp_tools ikinqp_state_clock ikinqp_warnings)
 add_executable(ikinqp-obstacles obstacles_main.cc)
 target_link_libraries(ikinqp-obstacles PRIVATE ikinqp_tools ikinqp_state_clock ikinqp_warnings)

@@ -88,12 +88,14 @@ const char* waypoint_usage() noexcept {
          "         [--pose x y z qw qx qy qz]                    one pose (one arm)\n"
          "         [--file FILE]                                 ARM x y z qw qx qy qz T "
          "[replace]\n"
-         "         [--append-all] [--replace] [--wall-clock]\n"
+         "         [--append-all] [--replace] [--wall-clock] [--outcomes]\n"
          "  Random: one stream per arm (or --arm), N per arm (0 = until SIGINT), each sent when\n"
          "  the previous segment is due to finish; --append-all queues them all at once.\n"
          "  Orientation: the end-effector z axis along the outward sphere normal.\n"
          "  Time: the clock of STATE (sim time in lockstep): waits up to 5 s for the first STATE,\n"
-         "  paces and stamps by it; --wall-clock paces and stamps by the wall clock instead.\n";
+         "  paces and stamps by it; --wall-clock paces and stamps by the wall clock instead.\n"
+         "  Outcomes (STATUS): each waypoint's REACHED / UNREACHABLE / BLOCKED is printed as it\n"
+         "  arrives; --outcomes waits after the last waypoint until every one sent has its own.\n";
 }
 
 std::optional<WaypointOptions> parse_waypoint_options(int argc, const char* const* argv,
@@ -131,6 +133,8 @@ std::optional<WaypointOptions> parse_waypoint_options(int argc, const char* cons
       o.replace = true;
     } else if (a == "--wall-clock") {
       o.wall_clock = true;
+    } else if (a == "--outcomes") {
+      o.outcomes = true;
     } else {
       args.fail("unknown argument '" + std::string(a) + "'");
     }

@@ -22,6 +22,7 @@ struct WaypointOptions {
   bool append_all = false;                    // queue everything at once instead of pacing
   bool replace = false;                       // the first waypoint of each arm replaces its queue
   bool wall_clock = false;  // stamp and pace by the wall clock, not STATE's (no STATE publisher)
+  bool outcomes = false;    // after the last waypoint, wait for every sent one's outcome
 };
 
 std::optional<WaypointOptions> parse_waypoint_options(int argc, const char* const* argv,

@@ -16,6 +16,7 @@
 
 #include "ikinqp_common/scenario.h"
 #include "ikinqp_protocol/decoder.h"
+#include "outcome_listener.h"
 #include "sphere_waypoints.h"
 #include "state_clock.h"
 #include "tool_options.h"
@@ -29,7 +30,8 @@ void on_signal(int) {
   g_stop = true;
 }
 
-constexpr double kFirstStateTimeout = 5.0;                // [s] wall
+constexpr double kFirstStateTimeout = 5.0;  // [s] wall
+constexpr double kOutcomeGrace = 2.0;  // --outcomes: wait this beyond the last segment's end [s]
 constexpr auto kBurstGap = std::chrono::milliseconds(2);  // between --append-all messages, wall
 
 // One arm's waypoints: a fixed list, or drawn from the sphere without end (count 0).
@@ -60,6 +62,28 @@ struct Stream {
     return true;
   }
 };
+
+// Until every waypoint 0 .. sent - 1 has its outcome, or kOutcomeGrace past `finish` [us].
+void wait_for_outcomes(ikinqp::tools::StateClock& clock,
+                       const ikinqp::tools::OutcomeListener& outcomes, std::int64_t sent,
+                       std::int64_t finish) {
+  const std::int64_t deadline = finish + std::llround(1e6 * kOutcomeGrace);
+  std::int64_t next = 0;  // first id without an outcome yet
+  while (!g_stop && next < sent) {
+    if (outcomes.seen(next)) {
+      ++next;
+      continue;
+    }
+    if (clock.now() >= deadline) {
+      std::fprintf(stderr,
+                   "ikinqp-waypoints: no outcome for waypoint %lld by %.1f s after the "
+                   "last segment's end\n",
+                   static_cast<long long>(next), kOutcomeGrace);
+      return;
+    }
+    if (!clock.wait_until(std::min(deadline, clock.now() + 50000))) return;
+  }
+}
 
 int run(const ikinqp::tools::WaypointOptions& o) {
   const ikinqp::config::Scenario sc = ikinqp::config::load_scenario(o.config);
@@ -113,8 +137,12 @@ int run(const ikinqp::tools::WaypointOptions& o) {
   // Paced and stamped in STATE time, as the daemon runs the segments.
   ikinqp::tools::StateClock clock(lcm, sc.lcm.state_channel, g_stop, "ikinqp-waypoints",
                                   o.wall_clock);
+  std::vector<std::string> arm_names;
+  for (const auto& a : sc.arms) arm_names.push_back(a.name);
+  const ikinqp::tools::OutcomeListener outcomes(lcm, sc.lcm.status_channel, arm_names);
   if (!clock.start(kFirstStateTimeout)) return 1;
   std::int64_t id = 0;
+  double last_finish = 0.0;                // [s] of STATE time since the start
   const std::int64_t start = clock.now();  // [us]
   while (!g_stop) {
     // The stream whose next waypoint is due first; send it, then schedule its successor for when
@@ -155,8 +183,10 @@ int run(const ikinqp::tools::WaypointOptions& o) {
     // A burst paced, so every receiver's socket buffer (lcm-logger's too) keeps up.
     if (o.append_all) std::this_thread::sleep_for(kBurstGap);
     due->finish = (replace ? due->send_at : due->finish) + w.duration;
+    last_finish = std::max(last_finish, due->finish);
     due->send_at = std::max(0.0, due->finish - std::min(0.1, 0.5 * w.duration));
   }
+  if (o.outcomes) wait_for_outcomes(clock, outcomes, id, start + std::llround(1e6 * last_finish));
   return 0;
 }
 

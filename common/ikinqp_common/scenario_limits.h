@@ -44,6 +44,9 @@ inline constexpr double kMinDifferenceStep = 1e-9;
 inline constexpr double kMaxDifferenceStep = 1e-2;
 inline constexpr long kMaxQpIterations = 1000000;
 inline constexpr double kMinQpTime = 1e-6;  // [s]; at most one control period
+// escape_speed [m/s]: beyond any arm's Cartesian speed. goal_search_budget: iterations per cycle.
+inline constexpr double kMaxEscapeSpeed = 10.0;
+inline constexpr long kMaxGoalSearchBudget = 100000;
 
 // Timeouts [s]: at least two control periods (a STATE or COMMAND may be a cycle late), at most
 // 1 s (longer, a dead peer's last message keeps driving the arm).

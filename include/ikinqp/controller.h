@@ -13,12 +13,14 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "ikinqp/collision.h"
 #include "ikinqp/controller_settings.h"
+#include "ikinqp/goal_ik.h"
 #include "ikinqp/kinematics.h"
 #include "ikinqp/qp_problem.h"
 #include "ikinqp/qp_solver.h"
@@ -85,6 +87,39 @@ struct CycleStats {
   // Smooth reference (jerk_limit): true when this cycle was solved without the jerk bound and
   // the jerk-limited braking profiles (the outcome is then kAccelerationRelaxed).
   bool jerk_relaxed = false;
+  int pairs_inside_buffer = 0;      // checked pairs below d_buff: climbing out at escape_speed
+};
+
+// How a waypoint's segment ended.
+enum class WaypointOutcome : std::uint8_t {
+  kNone,         // no segment has ended yet
+  kReached,      // within reach_position and reach_orientation at the segment's end
+  kUnreachable,  // no goal configuration: none within the joint limits clear of every pair
+  kBlocked,      // one exists but was not reached in time (blocking_pair: the nearest pair)
+};
+
+// The goal-configuration search of the active waypoint.
+enum class GoalSearch : std::uint8_t { kNone, kSearching, kFound, kNotFound };
+
+const char* to_string(WaypointOutcome outcome) noexcept;
+
+// Per arm, after each update().
+struct WaypointProgress {
+  std::int64_t id = 0;    // the active waypoint's id (the last one's when none is active)
+  bool active = false;    // a segment is running
+  double progress = 0.0;  // time into the segment / its duration, in [0, 1]
+  GoalSearch goal = GoalSearch::kNone;
+  bool joint_leg = false;      // following the goal configuration in joint space
+  bool inside_buffer = false;  // a pair of this arm is below d_buff: climbing out
+  // The most recent segment end; `ended` is true in the cycle it happened.
+  bool ended = false;
+  std::int64_t outcomes = 0;  // segments ended since reset()
+  std::int64_t outcome_id = 0;
+  WaypointOutcome outcome = WaypointOutcome::kNone;
+  double outcome_distance = 0.0;  // closest the tip came to that goal in its segment [m]
+  int blocking_pair = -1;         // kBlocked: the arm's nearest candidate pair then, -1 when none
+  // Closest the tip has come to the active waypoint's goal so far [m].
+  double closest = std::numeric_limits<double>::infinity();
 };
 
 class Controller {
@@ -137,6 +172,10 @@ class Controller {
   int waypoints_queued(int arm) const noexcept;
   // Candidate pair name "<body>|<body>" (set-up strings; for reports).
   const std::string& pair_name(int pair) const noexcept;
+  const WaypointProgress& waypoint_progress(int arm) const noexcept;
+  // The goal configuration of the arm's active waypoint [rad] (valid when progress.goal is
+  // kFound).
+  const Eigen::VectorXd& goal_configuration(int arm) const noexcept;
 
  private:
   struct Arm {
@@ -151,6 +190,14 @@ class Controller {
     Eigen::Isometry3d tip = Eigen::Isometry3d::Identity();
     PoseTrajectory trajectory;
     PoseSample desired;
+    // Reach: the goal search of the active segment and its joint-space leg.
+    std::optional<GoalIk> goal_ik;
+    std::int64_t segments_seen = 0;
+    Eigen::VectorXd q_goal;       // [rad]
+    Eigen::VectorXd q_leg_start;  // [rad]
+    double leg_time = 0.0;        // into the leg [s]
+    double leg_duration = 0.0;    // [s]
+    WaypointProgress progress;
   };
 
   void compute_kinematics() noexcept;
@@ -175,6 +222,14 @@ class Controller {
   void use_hard_constraints() noexcept;  // qp_ back to the hard bounds
   bool solve_softened() noexcept;
   void integrate(const Eigen::Ref<const Eigen::VectorXd>& v) noexcept;
+  // Reach: spends the cycle's goal-search budget; before compute_kinematics (it uses the world).
+  void search_goals() noexcept;
+  bool goal_clear(int arm, const Eigen::VectorXd& q) noexcept;
+  void track_segment(Arm& arm) noexcept;  // after the trajectory step
+  double leg_time_needed(const Arm& arm) const noexcept;
+  void start_leg(Arm& arm, double needed) noexcept;
+  void end_segment(Arm& arm, int index) noexcept;
+  void fill_leg_cost(Arm& arm) noexcept;
 
   ControllerSettings settings_;
   double dt_;
@@ -195,6 +250,8 @@ class Controller {
   // needed wider ones this cycle.
   bool smooth_active_ = false;
   int smooth_joints_relaxed_ = 0;
+  std::vector<ArmData> check_data_;  // goal configurations' kinematics for goal_clear
+  std::vector<char> arm_inside_;     // per arm: a pair below d_buff this cycle
 };
 
 }  // namespace ikinqp

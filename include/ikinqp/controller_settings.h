@@ -55,6 +55,18 @@ struct ControllerSettings {
   // jerk_limit dt. Cycles where this cannot hold with the hard constraints are solved with wider
   // profiles, or without them, and flagged kAccelerationRelaxed. 0 = off.
   double jerk_limit = 0.0;  // [rad/s^3] per joint; needs acceleration_limit > 0
+  // Reach and waypoint outcomes. Every accepted waypoint gets a goal configuration searched
+  // (GoalIk) within the cycles, goal_search_budget iterations per cycle and at most one collision
+  // check; a segment that stalls, or whose only goal configurations are away from its start one,
+  // follows a joint-space leg to it.
+  double escape_speed = 0.05;       // a pair below d_buff separates at up to this [m/s]
+  int goal_search_budget = 20;      // goal-IK iterations per cycle; 0 = no search, no legs
+  double goal_clearance = 0.01;     // goal configurations keep d_buff + this from all [m]
+  double stall_position = 0.02;     // tracking error that hands a segment to its leg [m]
+  double stall_orientation = 0.1;   // [rad]
+  double joint_leg_weight = 1.0;    // of |v - (q_leg' + K (q_leg - q))|^2 [1/(rad/s)^2]
+  double reach_position = 1e-3;     // a waypoint is reached within this [m]
+  double reach_orientation = 1e-2;  // and this rotation angle [rad]
 
   // The paper's configuration: a row for every pair (no influence distance), finite-difference
   // gradients, no broad phase, cold starts, no acceleration or braking terms.

@@ -74,6 +74,15 @@ class PoseTrajectory {
   Profile profile() const noexcept { return profile_; }
   const PoseSample& last() const noexcept { return last_; }
 
+  // The active segment (while active()): its waypoint and the time into it [s].
+  const Waypoint& current() const noexcept { return queue_[static_cast<std::size_t>(head_)]; }
+  double segment_time() const noexcept { return t_; }
+  // Segments started so far: a change tells a caller a new waypoint became active.
+  std::int64_t segments_started() const noexcept { return segments_started_; }
+  // The last step() ended a segment at its goal time; its waypoint (until the next step).
+  bool ended() const noexcept { return ended_; }
+  const Waypoint& ended_waypoint() const noexcept { return ended_waypoint_; }
+
  private:
   void start_segment(const Eigen::Isometry3d& from) noexcept;
   void pop() noexcept;
@@ -89,6 +98,9 @@ class PoseTrajectory {
   Eigen::Vector3d dp_ = Eigen::Vector3d::Zero();  // goal - start [m]
   Eigen::Vector3d dw_ = Eigen::Vector3d::Zero();  // log(R0' R1), in the start frame [rad]
   PoseSample last_;
+  std::int64_t segments_started_ = 0;
+  bool ended_ = false;
+  Waypoint ended_waypoint_;
 };
 
 // The paper's waypoints: on a sphere (centre [m], radius [m]) in `direction` (need not be unit),

@@ -2,6 +2,7 @@
 // time: reordering a C++ enum cannot change what a log means.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <ikinqp/obstacle_t.hpp>
 #include <ikinqp/status_t.hpp>
@@ -46,6 +47,36 @@ constexpr std::int8_t wire(CycleOutcome o) noexcept {
       return S::TRACKING_FAULT;
   }
   return S::HELD;
+}
+
+constexpr std::int8_t wire(WaypointOutcome o) noexcept {
+  using S = ikinqp::status_t;
+  switch (o) {
+    case WaypointOutcome::kNone:
+      return S::WAYPOINT_NONE;
+    case WaypointOutcome::kReached:
+      return S::WAYPOINT_REACHED;
+    case WaypointOutcome::kUnreachable:
+      return S::WAYPOINT_UNREACHABLE;
+    case WaypointOutcome::kBlocked:
+      return S::WAYPOINT_BLOCKED;
+  }
+  return S::WAYPOINT_NONE;
+}
+
+constexpr std::int8_t wire(GoalSearch g) noexcept {
+  using S = ikinqp::status_t;
+  switch (g) {
+    case GoalSearch::kNone:
+      return S::GOAL_NONE;
+    case GoalSearch::kSearching:
+      return S::GOAL_SEARCHING;
+    case GoalSearch::kFound:
+      return S::GOAL_FOUND;
+    case GoalSearch::kNotFound:
+      return S::GOAL_NOT_FOUND;
+  }
+  return S::GOAL_NONE;
 }
 
 // false when `value` is no obstacle_t action.
@@ -109,8 +140,26 @@ constexpr bool outcome_values_distinct() {
   }
   return true;
 }
+template <typename E, std::size_t N>
+constexpr bool values_distinct(const E (&all)[N]) {
+  for (E a : all) {
+    for (E b : all) {
+      if (a != b && wire(a) == wire(b)) return false;
+    }
+  }
+  return true;
+}
+constexpr WaypointOutcome kWaypointOutcomes[] = {WaypointOutcome::kNone, WaypointOutcome::kReached,
+                                                 WaypointOutcome::kUnreachable,
+                                                 WaypointOutcome::kBlocked};
+constexpr GoalSearch kGoalSearches[] = {GoalSearch::kNone, GoalSearch::kSearching,
+                                        GoalSearch::kFound, GoalSearch::kNotFound};
 }  // namespace detail
 static_assert(detail::qp_values_distinct(), "two QpStatus values share a wire value");
 static_assert(detail::outcome_values_distinct(), "two CycleOutcome values share a wire value");
+static_assert(detail::values_distinct(detail::kWaypointOutcomes),
+              "two WaypointOutcome values share a wire value");
+static_assert(detail::values_distinct(detail::kGoalSearches),
+              "two GoalSearch values share a wire value");
 
 }  // namespace ikinqp::protocol

@@ -426,8 +426,6 @@ const std::vector<Case> kSpecialCases = {
         {edit("environment[1]",
               "{name: ball, type: sphere, center: [0.3, 0.2, 0.6], radius: 0.1}")},
         "arms[0].q_init", "pair 'left/ForeArm_Link|world/ball'"),
-    row("d_buff beyond the start clearance", {edit("controller.d_buff", "0.1")}, "arms[0].q_init",
-        "below controller.d_buff = 0.1 m"),
     row("duplicate arm", {edit("arms[1].name", "left")}, "arms[1].name", "duplicate"),
     row("duplicate shape",
         {edit("environment[1]", "{name: beam, type: sphere, center: [5, 0, 0], radius: 1}")},

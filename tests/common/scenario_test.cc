@@ -185,15 +185,15 @@ TEST_F(BadScenario, StartWithinTheJointLimits) {
                  {"arms[0].q_init[6]", "'Actuator7'", "continuous"});
 }
 
-TEST_F(BadScenario, StartPairsKeepDBuff) {
-  expect_refused(variant("offset: 0}",
-                         "offset: 0}\n  - {name: ball, type: sphere, center: [0.3, "
-                         "0, 0.6], radius: 0.1}"),
-                 {"arms[0].q_init", "pair 'arm/ForeArm_Link|world/ball'", "m apart",
-                  "below controller.d_buff = 0.02 m"});
-  // The closest candidate pair of the shipped start is 0.072 m apart.
-  expect_refused(variant("  d_buff: 0.02", "  d_buff: 0.08"),
-                 {"pair 'arm/HalfArm1_Link|arm/SphericalWrist1_Link' is 0.07"});
+TEST_F(BadScenario, StartPairsDoNotPenetrate) {
+  expect_refused(
+      variant("offset: 0}",
+              "offset: 0}\n  - {name: ball, type: sphere, center: [0.3, "
+              "0, 0.6], radius: 0.1}"),
+      {"arms[0].q_init", "pair 'arm/ForeArm_Link|world/ball'", "m apart", "in penetration"});
+  // The closest candidate pair of the shipped start is 0.072 m apart: within a d_buff of 0.08
+  // the start is allowed (the controller climbs out of the buffer).
+  EXPECT_NO_THROW(load_scenario(variant("  d_buff: 0.02", "  d_buff: 0.08")));
 }
 
 TEST_F(BadScenario, ParentChildAndExcludedPairsAreNotStartPairs) {

@@ -49,6 +49,25 @@ TEST(WireValues, EveryCycleOutcomeMapsToItsDocumentedConstant) {
   EXPECT_EQ(wire(static_cast<CycleOutcome>(5)), +S::HELD);       // no value: held
 }
 
+TEST(WireValues, WaypointOutcomesAndGoalSearchesMapToTheirDocumentedConstants) {
+  using S = ikinqp::status_t;
+  const std::pair<WaypointOutcome, int> outcomes[] = {{WaypointOutcome::kNone, 0},
+                                                      {WaypointOutcome::kReached, 1},
+                                                      {WaypointOutcome::kUnreachable, 2},
+                                                      {WaypointOutcome::kBlocked, 3}};
+  for (const auto& [o, value] : outcomes) EXPECT_EQ(wire(o), value) << int(o);
+  EXPECT_EQ(wire(WaypointOutcome::kReached), +S::WAYPOINT_REACHED);
+  EXPECT_EQ(wire(WaypointOutcome::kUnreachable), +S::WAYPOINT_UNREACHABLE);
+  EXPECT_EQ(wire(WaypointOutcome::kBlocked), +S::WAYPOINT_BLOCKED);
+  const std::pair<GoalSearch, int> goals[] = {{GoalSearch::kNone, 0},
+                                              {GoalSearch::kSearching, 1},
+                                              {GoalSearch::kFound, 2},
+                                              {GoalSearch::kNotFound, 3}};
+  for (const auto& [g, value] : goals) EXPECT_EQ(wire(g), value) << int(g);
+  EXPECT_EQ(wire(GoalSearch::kFound), +S::GOAL_FOUND);
+  EXPECT_EQ(wire(GoalSearch::kNotFound), +S::GOAL_NOT_FOUND);
+}
+
 TEST(WireValues, ObstacleActionsAreExactlyTheSixDocumented) {
   const std::pair<int, ObstacleAction> documented[] = {
       {0, ObstacleAction::kAdd},    {1, ObstacleAction::kMove},   {2, ObstacleAction::kRemove},

@@ -73,6 +73,17 @@ status_t status(std::int64_t cycle, std::int8_t outcome, double cycle_time_ms, i
   s.obstacle_seq = s.obstacle_hash = 0;
   s.state_step = cycle;
   s.time_capped = 0;
+  s.waypoint_id = {0};
+  s.waypoint_progress = {0.0};
+  s.goal_search = {std::int8_t{status_t::GOAL_NONE}};
+  s.joint_leg = {0};
+  s.inside_buffer = {0};
+  s.waypoint_ends = {0};
+  s.ended_id = {0};
+  s.waypoint_outcome = {std::int8_t{status_t::WAYPOINT_NONE}};
+  s.ended_distance = {0.0};
+  s.ended_pair = {""};
+  s.pairs_inside_buffer = 0;
   return s;
 }
 
@@ -257,6 +268,33 @@ TEST_F(ReportTest, ToolPrintsTheRowAndWritesTheSeries) {
 }
 
 }  // namespace
+
+// Each end of a segment is counted once, by its outcome, however many STATUS repeat it; ends
+// that happened between two logged STATUS are counted apart.
+TEST(Report, CountsEachWaypointOutcomeOnce) {
+  ikinqp::report::Log log;
+  const std::int8_t sequence[][2] = {
+      {0, status_t::WAYPOINT_NONE},        {1, status_t::WAYPOINT_REACHED},
+      {1, status_t::WAYPOINT_REACHED},     {2, status_t::WAYPOINT_BLOCKED},
+      {4, status_t::WAYPOINT_UNREACHABLE}, {4, status_t::WAYPOINT_UNREACHABLE}};
+  std::int64_t cycle = 0;
+  for (const auto& [ended, outcome] : sequence) {
+    status_t s = status(++cycle, status_t::OK, 0.1, 0, 0, 0.1, 1);
+    s.waypoint_ends = {ended};
+    s.waypoint_outcome = {outcome};
+    s.pairs_inside_buffer = cycle <= 2 ? 1 : 0;
+    log.statuses.push_back(s);
+  }
+  ikinqp::report::Summary sum;
+  ikinqp::report::count_waypoint_outcomes(log, sum);
+  EXPECT_EQ(sum.waypoint_outcomes[status_t::WAYPOINT_REACHED], 1);
+  EXPECT_EQ(sum.waypoint_outcomes[status_t::WAYPOINT_BLOCKED], 1);
+  EXPECT_EQ(sum.waypoint_outcomes[status_t::WAYPOINT_UNREACHABLE], 1);
+  EXPECT_EQ(sum.waypoint_outcomes_unseen, 1);  // the end between cycles 4 and 5
+  EXPECT_EQ(sum.cycles_inside_buffer, 2);
+  const std::string text = ikinqp::report::describe(sum);
+  EXPECT_NE(text.find("REACHED 1, UNREACHABLE 1, BLOCKED 1"), std::string::npos) << text;
+}
 
 // The first lines of the report say what the logger lost, by channel.
 TEST(Gaps, CountsMissingUpdatesCyclesAndInputs) {

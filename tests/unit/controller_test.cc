@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -213,6 +214,7 @@ struct LoopReport {
   double worst_limit_violation = 0;     // [rad]
   double worst_velocity_violation = 0;  // [rad/s]
   double mean_nwsr = 0, mean_nac = 0;
+  std::array<int, 4> outcomes{};  // by WaypointOutcome
 };
 
 LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
@@ -267,6 +269,7 @@ LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
     std::vector<Waypoint> goals;
     for (int a = 0; a < c->num_arms(); ++a) {
       goals.push_back(streams[static_cast<std::size_t>(a)].next(duration));
+      goals.back().id = 1000 * i + a;
       EXPECT_EQ(c->add_waypoint(a, goals.back()), WaypointError::kNone);
     }
     for (int k = 0; k < per_segment; ++k) step();
@@ -279,13 +282,16 @@ LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
             so3_log(goals[a].orientation.toRotationMatrix() * tip.linear().transpose()).norm());
       };
       const auto [ep, eo] = error();
+      // The controller's outcome of the segment that ended in this last cycle.
+      const WaypointProgress& p = c->waypoint_progress(a);
+      EXPECT_TRUE(p.ended && p.outcome_id == goals[static_cast<std::size_t>(a)].id);
+      ++r.outcomes[static_cast<std::size_t>(p.outcome)];
+      EXPECT_EQ(p.outcome == WaypointOutcome::kReached, ep < 1e-3 && eo < 0.01);
       if (ep < 1e-3 && eo < 0.01) {
         ++r.reached;
       } else {
         ++r.constrained;
-        if (reachable(*c, a, goals[static_cast<std::size_t>(a)], rng)) {
-          ++r.missed_reachable;
-        }
+        if (reachable(*c, a, goals[static_cast<std::size_t>(a)], rng)) ++r.missed_reachable;
       }
     }
   }
@@ -312,10 +318,12 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
       "%s T=%.0f s: %d waypoints, %d reached (1 mm, 0.01 rad), %d not (%d of them reachable "
       "by a static collision-free IK); min distance %.4f m; acceleration-relaxed cycles %d "
       "(%d without the bounds, widest %.0fx), worst excess over the cycle's acceleration bound "
-      "%.3g rad/s^2; softened/held %d; mean nWSR %.2f, NAC %.2f\n",
+      "%.3g rad/s^2; softened/held %d; mean nWSR %.2f, NAC %.2f; outcomes: %d reached, %d "
+      "unreachable, %d blocked\n",
       GetParam().scenario, GetParam().duration, r.waypoints, r.reached, r.constrained,
       r.missed_reachable, r.min_distance, r.relaxed, r.dropped, r.max_relaxed_scale,
-      r.worst_acceleration_excess, r.softened_or_held, r.mean_nwsr, r.mean_nac);
+      r.worst_acceleration_excess, r.softened_or_held, r.mean_nwsr, r.mean_nac, r.outcomes[1],
+      r.outcomes[2], r.outcomes[3]);
   EXPECT_LE(r.worst_limit_violation, 1e-9);
   EXPECT_LE(r.worst_velocity_violation, 1e-9);
   // Every cycle keeps its acceleration bound (widened in relaxed cycles), braking before joint
@@ -391,7 +399,7 @@ TEST(Controller, SweepingSphereKeepsClearance) {
 }
 
 // A sphere dropped onto the forearm: the cycle is flagged, no limit is violated and the pair's
-// distance never decreases (the link moves away or holds).
+// distance never decreases (the link moves away).
 TEST(Controller, ObstacleInsertedOverlappingALink) {
   const config::Scenario sc = scenario("scenario1_floor");
   auto c = controller(sc);
@@ -407,8 +415,9 @@ TEST(Controller, ObstacleInsertedOverlappingALink) {
                                               Eigen::Vector3d::Zero(), id),
             ObstacleStatus::kOk);
   c->update();
-  EXPECT_NE(c->stats().outcome, CycleOutcome::kOk);
-  EXPECT_STRNE(c->stats().reason, "");
+  // Not frozen: the cycle climbs out of the buffer, and says so.
+  EXPECT_GE(c->stats().pairs_inside_buffer, 1);
+  EXPECT_TRUE(c->waypoint_progress(0).inside_buffer);
   const int pair = c->stats().min_pair;
   ASSERT_GE(pair, 0);
   EXPECT_NE(c->pair_name(pair).find("obstacle"), std::string::npos) << c->pair_name(pair);

@@ -160,8 +160,28 @@ Log read_log(const std::string& path, const Channels& channels) {
   return log;
 }
 
+void count_waypoint_outcomes(const Log& log, Summary& s) {
+  std::vector<std::int64_t> seen;  // per arm: STATUS.outcomes of the previous STATUS
+  for (const ikinqp::status_t& st : log.statuses) {
+    if (st.pairs_inside_buffer > 0) ++s.cycles_inside_buffer;
+    const auto arms = static_cast<std::size_t>(std::max(0, st.num_arms));
+    if (seen.size() != arms) seen.assign(arms, 0);
+    for (std::size_t i = 0; i < arms && i < st.waypoint_ends.size(); ++i) {
+      const std::int64_t ended = st.waypoint_ends[i] - seen[i];
+      seen[i] = st.waypoint_ends[i];
+      if (ended <= 0) continue;
+      const int o = st.waypoint_outcome[i];
+      if (o >= 0 && o < static_cast<int>(s.waypoint_outcomes.size())) {
+        ++s.waypoint_outcomes[static_cast<std::size_t>(o)];
+      }
+      s.waypoint_outcomes_unseen += ended - 1;  // only the newest is in this STATUS
+    }
+  }
+}
+
 Summary summarize(const Log& log, const std::vector<JointLimits>& limits) {
   Summary s;
+  count_waypoint_outcomes(log, s);
   s.statuses = static_cast<std::int64_t>(log.statuses.size());
   std::vector<double> cycle_times;
   double nwsr = 0.0, nac = 0.0;
@@ -278,6 +298,10 @@ std::string describe(const Summary& s) {
   if (s.other_outcomes > 0) o << ", unknown outcome " << s.other_outcomes;
   o << "\n  CPU time (STATUS.cycle_time), nWSR, NAC, min distance: over the " << s.solved
     << " cycles that solved a QP (OK, ACCELERATION_RELAXED, SOFTENED, HELD)\n";
+  const auto& w = s.waypoint_outcomes;
+  o << "waypoint outcomes: REACHED " << w[1] << ", UNREACHABLE " << w[2] << ", BLOCKED " << w[3];
+  if (s.waypoint_outcomes_unseen > 0) o << ", between logged STATUS " << s.waypoint_outcomes_unseen;
+  o << "; cycles with a pair inside d_buff (climbing out) " << s.cycles_inside_buffer << "\n";
   o << "tracking: q_ref(cycle c) - q(first STATE with command_cycle c), " << s.matched_cycles
     << " of " << s.commands << " COMMAND cycles matched, " << s.tracking_samples
     << " joint samples: mean " << fixed(1e3 * s.tracking_mean, 3) << " mrad, std "

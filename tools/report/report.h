@@ -94,6 +94,13 @@ struct Summary {
   std::set<std::string> contact_pairs;                                    // "<geom_a>|<geom_b>"
   double min_contact_distance = std::numeric_limits<double>::infinity();  // [m]
 
+  // Waypoint outcomes: each end of a segment (a step of STATUS.waypoint_ends[arm]) counted
+  // by STATUS.waypoint_outcome, WAYPOINT_NONE .. WAYPOINT_BLOCKED; ends between logged STATUS are
+  // unseen.
+  std::array<std::int64_t, 4> waypoint_outcomes{};
+  std::int64_t waypoint_outcomes_unseen = 0;
+  std::int64_t cycles_inside_buffer = 0;  // STATUS with a pair below d_buff (climbing out)
+
   std::int64_t deadline_misses = 0;  // last STATUS (the daemon counts since start)
   std::int64_t rejected_inputs = 0;  // last STATUS
   std::string last_rejection;
@@ -117,6 +124,8 @@ Gaps find_gaps(const Log& log);
 std::string describe_gaps(const Gaps& g);
 
 Summary summarize(const Log& log, const std::vector<JointLimits>& limits);
+// The waypoint-outcome part of summarize().
+void count_waypoint_outcomes(const Log& log, Summary& s);
 
 // The paper's table header and this run's row (markdown).
 std::string table_header();

@@ -1,0 +1,199 @@
+// The controller's reach part: each active waypoint's goal configuration (GoalIk, spread over the
+// cycles), the joint-space leg that takes an arm there when its Cartesian segment cannot, and the
+// outcome of every segment. All of it runs inside update(), in cycle order, from the controller's
+// own state only, so a rerun of the same inputs repeats it exactly.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "ikinqp/controller.h"
+#include "ikinqp/so3.h"
+
+namespace ikinqp {
+namespace {
+
+// A collision check of a candidate costs about one world update: counted as this many iterations
+// of the budget, and at most one runs per cycle.
+constexpr int kGoalCheckCost = 10;
+constexpr double kInfDistance = std::numeric_limits<double>::infinity();
+// A leg ends this long before its segment, so the reference settles on the goal by then [s].
+constexpr double kLegSettle = 0.1;
+// Peak speed and acceleration of the quintic s(tau) per unit move and duration: 15/8, 10/sqrt(3).
+constexpr double kQuinticPeakSpeed = 1.875;
+constexpr double kQuinticPeakAcceleration = 5.7735;
+// Legs plan for this fraction of the velocity and acceleration limits: headroom for feedback.
+constexpr double kLegLimitFraction = 0.8;
+// A stalled segment hands over when its remaining time is down to this many times the leg's.
+constexpr double kLegMargin = 1.25;
+
+bool involves(const PairState& p, int arm) noexcept {
+  return p.body_a.arm == arm || p.body_b.arm == arm;
+}
+
+}  // namespace
+
+// The other arms at their goal configurations when they have one, else where they are: an arm's
+// goal must be clear of where the others are going.
+bool Controller::goal_clear(int index, const Eigen::VectorXd& q) noexcept {
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    const Arm& other = arms_[i];
+    if (static_cast<int>(i) == index) {
+      forward_kinematics(*other.model, q, check_data_[i]);
+    } else if (other.progress.goal == GoalSearch::kFound) {
+      forward_kinematics(*other.model, other.q_goal, check_data_[i]);
+    } else {
+      forward_kinematics(*other.model, q_.segment(other.offset, other.dof), check_data_[i]);
+    }
+  }
+  world_->update(check_data_);
+  const double clearance = settings_.d_buff + settings_.goal_clearance;
+  for (int k = 0; k < world_->num_pairs(); ++k) {
+    const PairState& p = world_->pair(k);
+    if (p.within_influence && involves(p, index) && p.distance < clearance) return false;
+  }
+  return true;
+}
+
+void Controller::search_goals() noexcept {
+  int budget = settings_.goal_search_budget;
+  for (std::size_t i = 0; i < arms_.size() && budget > 0; ++i) {
+    Arm& arm = arms_[i];
+    while (arm.progress.goal == GoalSearch::kSearching && budget > 0) {
+      const GoalIkEvent event = arm.goal_ik->step(budget);
+      if (event == GoalIkEvent::kWorking) break;
+      if (event == GoalIkEvent::kExhausted) {
+        arm.progress.goal = GoalSearch::kNotFound;
+        break;
+      }
+      if (goal_clear(static_cast<int>(i), arm.goal_ik->candidate())) {
+        arm.q_goal = arm.goal_ik->candidate();
+        arm.progress.goal = GoalSearch::kFound;
+      }
+      budget = 0;  // one check per cycle: it costs a world update
+    }
+    budget -= kGoalCheckCost;
+  }
+}
+
+// Time a quintic joint move from the reference now to the goal configuration needs within
+// kLegLimitFraction of the velocity and acceleration limits [s].
+double Controller::leg_time_needed(const Arm& arm) const noexcept {
+  double duration = dt_;
+  const double a_max = settings_.acceleration_limit * kLegLimitFraction;
+  for (int j = 0; j < arm.dof; ++j) {
+    const double move = std::abs(arm.q_goal[j] - q_[arm.offset + j]);
+    const double v_max = arm.model->velocity_limit()[j] * kLegLimitFraction;
+    duration = std::fmax(duration, kQuinticPeakSpeed * move / v_max);
+    if (a_max > 0.0) {
+      duration = std::fmax(duration, std::sqrt(kQuinticPeakAcceleration * move / a_max));
+    }
+  }
+  return duration;
+}
+
+// From the reference now to the goal configuration, in the segment's remaining time less
+// kLegSettle, or longer when the joints' limits need it.
+void Controller::start_leg(Arm& arm, double needed) noexcept {
+  arm.q_leg_start = q_.segment(arm.offset, arm.dof);
+  const double remaining = arm.trajectory.current().duration - arm.trajectory.segment_time();
+  arm.leg_duration = std::fmax(remaining - kLegSettle, needed);
+  arm.leg_time = 0.0;
+  arm.progress.joint_leg = true;
+}
+
+// Cost of an arm on its leg: W |v - (q_leg' + K (q_leg - q))|^2 in place of the task terms.
+void Controller::fill_leg_cost(Arm& arm) noexcept {
+  double s = 0.0;
+  double ds = 0.0;
+  time_scaling(Profile::kQuintic, arm.leg_time / arm.leg_duration, s, ds);
+  const double w = settings_.joint_leg_weight;
+  const double diag = settings_.damping + settings_.smoothing + settings_.posture;
+  const int o = arm.offset;
+  auto H = qp_.H();
+  auto g = qp_.g();
+  H.block(o, o, arm.dof, arm.dof).diagonal().setConstant(w + diag);
+  for (int j = 0; j < arm.dof; ++j) {
+    const double move = arm.q_goal[j] - arm.q_leg_start[j];
+    const double q_leg = arm.q_leg_start[j] + s * move;
+    const double v_leg = ds / arm.leg_duration * move;
+    g[o + j] = -w * (v_leg + settings_.pose_gain_position * (q_leg - q_[o + j])) -
+               settings_.smoothing * v_prev_[o + j] -
+               settings_.posture * settings_.posture_gain * (arm.q_posture[j] - q_[o + j]);
+  }
+}
+
+void Controller::end_segment(Arm& arm, int index) noexcept {
+  const Waypoint& w = arm.trajectory.ended_waypoint();
+  WaypointProgress& p = arm.progress;
+  const double ep = (arm.tip.translation() - w.position).norm();
+  const double eo = so3_log(w.orientation.toRotationMatrix() * arm.tip.linear().transpose()).norm();
+  p.closest = std::fmin(p.closest, ep);
+  p.outcome_distance = p.closest;
+  p.ended = true;
+  ++p.outcomes;
+  p.outcome_id = w.id;
+  p.blocking_pair = -1;
+  if (ep < settings_.reach_position && eo < settings_.reach_orientation) {
+    p.outcome = WaypointOutcome::kReached;
+  } else if (p.goal == GoalSearch::kNotFound) {
+    p.outcome = WaypointOutcome::kUnreachable;
+  } else {
+    p.outcome = WaypointOutcome::kBlocked;
+    double nearest = kInfDistance;
+    for (int k = 0; k < world_->num_pairs(); ++k) {
+      const PairState& pair = world_->pair(k);
+      if (pair.within_influence && involves(pair, index) && pair.distance < nearest) {
+        nearest = pair.distance;
+        p.blocking_pair = k;
+      }
+    }
+  }
+}
+
+// After the trajectory's step: a new segment starts its search; a running one may hand over to
+// its leg; an ended one gets its outcome.
+void Controller::track_segment(Arm& arm) noexcept {
+  const int index = static_cast<int>(&arm - arms_.data());
+  WaypointProgress& p = arm.progress;
+  p.ended = false;
+  if (arm.trajectory.ended()) end_segment(arm, index);
+  if (arm.trajectory.segments_started() != arm.segments_seen) {  // a new (or restarted) segment
+    arm.segments_seen = arm.trajectory.segments_started();
+    const Waypoint& w = arm.trajectory.current();
+    Eigen::Isometry3d goal = Eigen::Isometry3d::Identity();
+    goal.translation() = w.position;
+    goal.linear() = w.orientation.toRotationMatrix();
+    arm.goal_ik->start(goal, q_.segment(arm.offset, arm.dof), arm.q_posture);
+    p.goal = settings_.goal_search_budget > 0 ? GoalSearch::kSearching : GoalSearch::kNone;
+    p.id = w.id;
+    p.joint_leg = false;
+    p.closest = kInfDistance;
+  }
+  p.active = arm.trajectory.active();
+  if (p.joint_leg) {
+    arm.leg_time = std::fmin(arm.leg_time + dt_, arm.leg_duration);
+    // A finished leg holds its goal until the segment ends; after it the pose holds.
+    if (!p.active && arm.leg_time >= arm.leg_duration) p.joint_leg = false;
+  }
+  if (!p.active) return;
+  const Waypoint& w = arm.trajectory.current();
+  p.progress = std::clamp(arm.trajectory.segment_time() / w.duration, 0.0, 1.0);
+  p.closest = std::fmin(p.closest, (arm.tip.translation() - w.position).norm());
+  if (p.goal != GoalSearch::kFound || p.joint_leg) return;
+  const double ep = (arm.desired.position - arm.tip.translation()).norm();
+  const double eo = so3_log(arm.desired.rotation * arm.tip.linear().transpose()).norm();
+  // A goal only other seeds than the start reach is another arm configuration: a leg at once.
+  // A segment that no longer follows its path goes on as long as a leg can still make it in
+  // time: the Cartesian path may recover, a leg is the last resort. Too late for a leg, the
+  // Cartesian segment keeps its chance.
+  const bool other_configuration = arm.goal_ik->seed() != 0;
+  const bool stalled = ep > settings_.stall_position || eo > settings_.stall_orientation;
+  if (!other_configuration && !stalled) return;
+  const double needed = leg_time_needed(arm);
+  const double remaining = w.duration - arm.trajectory.segment_time() - kLegSettle;
+  if (remaining >= needed && (other_configuration || remaining <= kLegMargin * needed)) {
+    start_leg(arm, needed);
+  }
+}
+
+}  // namespace ikinqp

@@ -1,0 +1,192 @@
+// Waypoint outcomes and reach: each outcome from a waypoint made for it, a goal that needs
+// another arm configuration, and an arm that starts inside the buffer.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "controller_fixture.h"
+#include "ikinqp/controller.h"
+#include "ikinqp/so3.h"
+
+namespace ikinqp {
+namespace {
+
+using testing::controller;
+using testing::scenario;
+
+Eigen::Isometry3d tip_at(const ArmModel& model, const Eigen::VectorXd& q) {
+  ArmData data(model);
+  forward_kinematics(model, q, data);
+  return tip_pose(model, data);
+}
+
+Waypoint pose_waypoint(const Eigen::Vector3d& p, const Eigen::Matrix3d& r, double duration,
+                       std::int64_t id) {
+  Waypoint w;
+  w.position = p;
+  w.orientation = Eigen::Quaterniond(r);
+  w.duration = duration;
+  w.id = id;
+  return w;
+}
+
+// Runs one waypoint's segment to its end; returns the progress of that last cycle. Every cycle
+// keeps the joint limits and d_buff - 1 mm.
+WaypointProgress run_segment(Controller& c, int arm, const Waypoint& w, bool* leg = nullptr) {
+  EXPECT_EQ(c.add_waypoint(arm, w), WaypointError::kNone);
+  const int cycles = static_cast<int>(std::lround(w.duration / c.dt()));
+  for (int k = 0; k < cycles; ++k) {
+    c.update();
+    EXPECT_GE(c.stats().min_distance, c.settings().d_buff - 1e-3) << "cycle " << k;
+    if (leg != nullptr && c.waypoint_progress(arm).joint_leg) *leg = true;
+    for (int a = 0; a < c.num_arms(); ++a) {
+      const ArmModel& m = c.arm_model(a);
+      for (int j = 0; j < m.dof(); ++j) {
+        const double q = c.q()[c.arm_offset(a) + j];
+        EXPECT_TRUE(q >= m.q_min()[j] - 1e-9 && q <= m.q_max()[j] + 1e-9) << "cycle " << k;
+      }
+    }
+  }
+  const WaypointProgress p = c.waypoint_progress(arm);
+  EXPECT_TRUE(p.ended);
+  EXPECT_EQ(p.outcome_id, w.id);
+  return p;
+}
+
+TEST(Reach, OutsideTheWorkspaceIsUnreachable) {
+  auto c = controller(scenario("scenario1_floor"));
+  const Waypoint w = pose_waypoint({2.0, 0.0, 0.5}, c->tip_pose(0).linear(), 3.0, 7);
+  const WaypointProgress p = run_segment(*c, 0, w);
+  EXPECT_EQ(p.outcome, WaypointOutcome::kUnreachable) << to_string(p.outcome);
+  EXPECT_EQ(p.goal, GoalSearch::kNotFound);
+  // The Gen3 reaches about 1.2 m from its base: 2 m away stays at least 0.7 m short.
+  EXPECT_GT(p.outcome_distance, 0.7);
+  EXPECT_LT(p.outcome_distance, 2.0);
+}
+
+// The ball's centre: the kinematics alone reach it (GoalIk finds a configuration), the collision
+// check refuses every one.
+TEST(Reach, InsideAnObstacleIsUnreachable) {
+  const config::Scenario sc = scenario("scenario2_sphere");
+  auto c = controller(sc);
+  const Eigen::Vector3d centre(-0.25, 0.2, 0.5);  // config/scenario2_sphere.yaml, ball
+  const Waypoint w = pose_waypoint(centre, c->tip_pose(0).linear(), 3.0, 8);
+  GoalIk ik(c->arm_model(0), GoalIkSettings{});
+  Eigen::Isometry3d goal = Eigen::Isometry3d::Identity();
+  goal.translation() = centre;
+  goal.linear() = c->tip_pose(0).linear();
+  ik.start(goal, c->q(), c->q());
+  int budget = 1000000;
+  ASSERT_EQ(ik.step(budget), GoalIkEvent::kCandidate) << "the pose is within kinematic reach";
+  const WaypointProgress p = run_segment(*c, 0, w);
+  EXPECT_EQ(p.outcome, WaypointOutcome::kUnreachable) << to_string(p.outcome);
+  EXPECT_GT(p.outcome_distance, 0.1 - 0.02);  // kept out of the ball (radius 0.1 m)
+}
+
+// Left arm's waypoint beyond the right arm (0.5 m across, 0.1 m down from its own tip, the same
+// orientation): configurations exist, the right arm is in the way.
+TEST(Reach, BehindTheOtherArmIsBlockedByIt) {
+  auto c = controller(scenario("scenario3_two_arms"));
+  const Eigen::Isometry3d left = c->tip_pose(0);
+  const Waypoint w =
+      pose_waypoint(left.translation() + Eigen::Vector3d(0.0, -0.5, -0.1), left.linear(), 3.0, 9);
+  const WaypointProgress p = run_segment(*c, 0, w);
+  EXPECT_EQ(p.outcome, WaypointOutcome::kBlocked) << to_string(p.outcome);
+  EXPECT_EQ(p.goal, GoalSearch::kFound);
+  ASSERT_GE(p.blocking_pair, 0);
+  const std::string& pair = c->pair_name(p.blocking_pair);
+  EXPECT_NE(pair.find("left/"), std::string::npos) << pair;
+  EXPECT_NE(pair.find("right/"), std::string::npos) << pair;
+}
+
+// A pose of a configuration far from the start in joint space (elbow and wrist turned over):
+// the Cartesian segment alone does not get there, the goal search and its joint leg do.
+TEST(Reach, AnotherArmConfigurationIsReachedByItsLeg) {
+  config::Scenario sc = scenario("scenario1_floor");
+  auto c = controller(sc);
+  Eigen::VectorXd flipped(7);
+  flipped << -0.87, 0.95, 1.81, -0.29, 2.92, 0.05, -0.09;
+  const Eigen::Isometry3d goal = tip_at(c->arm_model(0), flipped);
+  const Waypoint w = pose_waypoint(goal.translation(), goal.linear(), 6.0, 10);
+  bool leg = false;
+  const WaypointProgress p = run_segment(*c, 0, w, &leg);
+  EXPECT_EQ(p.outcome, WaypointOutcome::kReached)
+      << to_string(p.outcome) << " " << p.outcome_distance;
+  EXPECT_TRUE(leg);
+  sc.controller.goal_search_budget = 0;  // no search: the Cartesian segment alone
+  auto alone = controller(sc);
+  const WaypointProgress q = run_segment(*alone, 0, w);
+  EXPECT_NE(q.outcome, WaypointOutcome::kReached) << q.outcome_distance;
+  std::printf("with the goal search: %.5f m; the Cartesian segment alone: %.5f m\n",
+              p.outcome_distance, q.outcome_distance);
+}
+
+// A sphere 5 mm from the forearm (d_buff 20 mm): the arm climbs out at escape_speed at most,
+// reports it, and is out within a second, every cycle solved (no softening, no hold).
+TEST(Reach, AnArmInsideTheBufferClimbsOutAtTheEscapeSpeed) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  auto c = controller(sc);
+  const ArmModel& m = c->arm_model(0);
+  ArmData data(m);
+  forward_kinematics(m, c->q(), data);
+  const Eigen::Isometry3d& forearm =
+      data.link_pose[static_cast<std::size_t>(m.link_index("ForeArm_Link"))];
+  // On the forearm's axis (overlapping), then moved out along the pair's normal to 5 mm.
+  int id = -1;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = forearm * Eigen::Vector3d(0, -0.1, 0);
+  ASSERT_EQ(c->collision_world().add_obstacle(Shape::sphere({0, 0, 0}, 0.05), pose,
+                                              Eigen::Vector3d::Zero(), id),
+            ObstacleStatus::kOk);
+  const CollisionWorld& world = c->collision_world();
+  const auto nearest_obstacle_pair = [&] {
+    int best = -1;
+    for (int k = 0; k < world.num_pairs(); ++k) {
+      const PairState& p = world.pair(k);
+      if (!p.within_influence || p.body_b.kind != BodyKind::kObstacle) continue;
+      if (best < 0 || p.distance < world.pair(best).distance) best = k;
+    }
+    return best;
+  };
+  double d = 0.0;
+  int pair = -1;
+  for (int step = 0; step < 20; ++step) {  // the normal changes as the sphere moves: iterate
+    c->build();
+    pair = nearest_obstacle_pair();
+    ASSERT_GE(pair, 0);
+    d = world.pair(pair).distance;
+    if (std::abs(d - 0.005) < 1e-4) break;
+    pose.translation() -= world.pair(pair).normal * (0.005 - d);  // normal: from B to A
+    ASSERT_EQ(c->collision_world().move_obstacle(id, pose, Eigen::Vector3d::Zero()),
+              ObstacleStatus::kOk);
+  }
+  ASSERT_NEAR(d, 0.005, 1e-4);
+  ASSERT_NE(c->pair_name(pair).find("obstacle"), std::string::npos);
+  c->update();
+  EXPECT_TRUE(c->waypoint_progress(0).inside_buffer);
+  EXPECT_GE(c->stats().pairs_inside_buffer, 1);
+  int out_at = -1;
+  for (int k = 0; k < 1000; ++k) {
+    c->update();
+    ASSERT_TRUE(c->stats().outcome == CycleOutcome::kOk ||
+                c->stats().outcome == CycleOutcome::kAccelerationRelaxed)
+        << "cycle " << k << ": " << c->stats().reason;
+    const double now = c->collision_world().pair(pair).distance;
+    // Up to escape_speed, and a little more: the damper's xi (d_buff - d) is the other bound,
+    // and the linearised distance is not the true one to rounding.
+    EXPECT_LE(now - d, c->settings().escape_speed * c->dt() * 1.05 + 1e-7) << "cycle " << k;
+    if (d < sc.controller.d_buff) {  // inside: only out
+      EXPECT_GE(now, d - 1e-7) << "cycle " << k;
+    }
+    d = now;
+    if (out_at < 0 && !c->waypoint_progress(0).inside_buffer) out_at = k;
+  }
+  EXPECT_GE(d, sc.controller.d_buff - 1e-3);
+  EXPECT_GE(out_at, 0);
+  std::printf("out of the buffer after %d cycles (escape_speed %.3f m/s): %.4f m\n", out_at,
+              c->settings().escape_speed, d);
+}
+
+}  // namespace
+}  // namespace ikinqp
