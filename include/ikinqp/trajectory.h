@@ -87,20 +87,20 @@ class PoseTrajectory {
   void start_segment(const Eigen::Isometry3d& from) noexcept;
   void pop() noexcept;
 
-  Profile profile_;
   std::array<Waypoint, kCapacity> queue_{};  // ring buffer
-  int head_ = 0;
-  int count_ = 0;
-  bool segment_started_ = false;
-  double t_ = 0.0;  // time into the active segment [s]
+  Waypoint ended_waypoint_;
   Eigen::Vector3d p0_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d r0_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d dp_ = Eigen::Vector3d::Zero();  // goal - start [m]
   Eigen::Vector3d dw_ = Eigen::Vector3d::Zero();  // log(R0' R1), in the start frame [rad]
   PoseSample last_;
+  double t_ = 0.0;  // time into the active segment [s]
   std::int64_t segments_started_ = 0;
+  int head_ = 0;
+  int count_ = 0;
+  Profile profile_;
+  bool segment_started_ = false;
   bool ended_ = false;
-  Waypoint ended_waypoint_;
 };
 
 // The paper's waypoints: on a sphere (centre [m], radius [m]) in `direction` (need not be unit),

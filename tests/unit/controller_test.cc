@@ -214,7 +214,8 @@ struct LoopReport {
   double worst_limit_violation = 0;     // [rad]
   double worst_velocity_violation = 0;  // [rad/s]
   double mean_nwsr = 0, mean_nac = 0;
-  std::array<int, 4> outcomes{};  // by WaypointOutcome
+  std::array<int, 4> outcomes{};      // by WaypointOutcome
+  int unreachable_but_reachable = 0;  // UNREACHABLE though the oracle found a configuration
 };
 
 LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
@@ -291,7 +292,10 @@ LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
         ++r.reached;
       } else {
         ++r.constrained;
-        if (reachable(*c, a, goals[static_cast<std::size_t>(a)], rng)) ++r.missed_reachable;
+        if (reachable(*c, a, goals[static_cast<std::size_t>(a)], rng)) {
+          ++r.missed_reachable;
+          if (p.outcome == WaypointOutcome::kUnreachable) ++r.unreachable_but_reachable;
+        }
       }
     }
   }
@@ -303,6 +307,7 @@ LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
 struct LoopCase {
   const char* scenario;
   double duration;
+  std::uint64_t seed;  // of the waypoints: 11 the parameters were set on, 23 not
   // Reached / (reached + not reached though statically reachable): the controller is a local
   // method (no planning), so a few reachable waypoints stay out of reach; the floor is what the
   // shipped configuration achieves (measured), so a regression fails the test.
@@ -313,17 +318,18 @@ class ClosedLoop : public ::testing::TestWithParam<LoopCase> {};
 
 TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
   const config::Scenario sc = scenario(GetParam().scenario);
-  const LoopReport r = run_waypoints(sc, GetParam().duration, 100, 11);
+  const LoopReport r = run_waypoints(sc, GetParam().duration, 100, GetParam().seed);
   std::printf(
-      "%s T=%.0f s: %d waypoints, %d reached (1 mm, 0.01 rad), %d not (%d of them reachable "
+      "%s T=%.0f s seed %llu: %d waypoints, %d reached (1 mm, 0.01 rad), %d not (%d of them "
+      "reachable "
       "by a static collision-free IK); min distance %.4f m; acceleration-relaxed cycles %d "
       "(%d without the bounds, widest %.0fx), worst excess over the cycle's acceleration bound "
       "%.3g rad/s^2; softened/held %d; mean nWSR %.2f, NAC %.2f; outcomes: %d reached, %d "
-      "unreachable, %d blocked\n",
-      GetParam().scenario, GetParam().duration, r.waypoints, r.reached, r.constrained,
-      r.missed_reachable, r.min_distance, r.relaxed, r.dropped, r.max_relaxed_scale,
-      r.worst_acceleration_excess, r.softened_or_held, r.mean_nwsr, r.mean_nac, r.outcomes[1],
-      r.outcomes[2], r.outcomes[3]);
+      "unreachable (%d of them statically reachable), %d blocked\n",
+      GetParam().scenario, GetParam().duration, static_cast<unsigned long long>(GetParam().seed),
+      r.waypoints, r.reached, r.constrained, r.missed_reachable, r.min_distance, r.relaxed,
+      r.dropped, r.max_relaxed_scale, r.worst_acceleration_excess, r.softened_or_held, r.mean_nwsr,
+      r.mean_nac, r.outcomes[1], r.outcomes[2], r.unreachable_but_reachable, r.outcomes[3]);
   EXPECT_LE(r.worst_limit_violation, 1e-9);
   EXPECT_LE(r.worst_velocity_violation, 1e-9);
   // Every cycle keeps its acceleration bound (widened in relaxed cycles), braking before joint
@@ -335,16 +341,25 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
   EXPECT_GE(fraction, GetParam().min_reach_fraction);
 }
 
+// Floors: what each seed gives with the goal search (README, closed-loop table), less about
+// 1 %. Seed 23 was not used to set any parameter.
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
-                         ::testing::Values(LoopCase{"scenario1_floor", 15.0, 0.95},
-                                           LoopCase{"scenario1_floor", 5.0, 0.9},
-                                           LoopCase{"scenario2_sphere", 15.0, 0.9},
-                                           LoopCase{"scenario2_sphere", 5.0, 0.85},
-                                           LoopCase{"scenario3_two_arms", 15.0, 0.6},
-                                           LoopCase{"scenario3_two_arms", 5.0, 0.6}),
+                         ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.98},
+                                           LoopCase{"scenario1_floor", 5.0, 11, 0.9},
+                                           LoopCase{"scenario2_sphere", 15.0, 11, 0.98},
+                                           LoopCase{"scenario2_sphere", 5.0, 11, 0.87},
+                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.85},
+                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.74},
+                                           LoopCase{"scenario1_floor", 15.0, 23, 0.98},
+                                           LoopCase{"scenario1_floor", 5.0, 23, 0.87},
+                                           LoopCase{"scenario2_sphere", 15.0, 23, 0.98},
+                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.87},
+                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.85},
+                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.7}),
                          [](const ::testing::TestParamInfo<LoopCase>& param) {
                            return std::string(param.param.scenario) + "_T" +
-                                  std::to_string(static_cast<int>(param.param.duration));
+                                  std::to_string(static_cast<int>(param.param.duration)) + "_seed" +
+                                  std::to_string(param.param.seed);
                          });
 
 bool within_limits(const Controller& c) {
