@@ -147,6 +147,17 @@ ikinqp::status_t sample_status() {
   m.obstacle_seq = 2;
   m.obstacle_hash = 7;
   m.time_capped = 1;
+  m.waypoint_id = {12, 40};
+  m.waypoint_progress = {0.25, 1.0};
+  m.goal_search = {ikinqp::status_t::GOAL_FOUND, ikinqp::status_t::GOAL_NOT_FOUND};
+  m.joint_leg = {1, 0};
+  m.inside_buffer = {0, 1};
+  m.waypoint_ends = {11, 39};
+  m.ended_id = {11, 39};
+  m.waypoint_outcome = {ikinqp::status_t::WAYPOINT_BLOCKED, ikinqp::status_t::WAYPOINT_REACHED};
+  m.ended_distance = {0.031, 0.0004};
+  m.ended_pair = {"left/ForeArm_Link|right/SphericalWrist2_Link", ""};
+  m.pairs_inside_buffer = 1;
   return m;
 }
 
