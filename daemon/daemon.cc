@@ -96,8 +96,20 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
   status_.num_refusal_codes = protocol::kNumRefusals;
   status_.refusals.assign(static_cast<std::size_t>(protocol::kNumRefusals), 0);
   // Encoding buffer: the larger message with every string at its full capacity.
-  const auto strings = {&status_.reason, &status_.min_pair, &status_.last_rejection,
-                        &status_.last_obstacle_jump};
+  const auto n = static_cast<std::size_t>(arms);
+  status_.waypoint_id.assign(n, 0);
+  status_.waypoint_progress.assign(n, 0.0);
+  status_.goal_search.assign(n, std::int8_t{ikinqp::status_t::GOAL_NONE});
+  status_.joint_leg.assign(n, 0);
+  status_.inside_buffer.assign(n, 0);
+  status_.waypoint_ends.assign(n, 0);
+  status_.ended_id.assign(n, 0);
+  status_.waypoint_outcome.assign(n, std::int8_t{ikinqp::status_t::WAYPOINT_NONE});
+  status_.ended_distance.assign(n, 0.0);
+  status_.ended_pair.assign(n, std::string());
+  std::vector<std::string*> strings = {&status_.reason, &status_.min_pair, &status_.last_rejection,
+                                       &status_.last_obstacle_jump};
+  for (std::string& s : status_.ended_pair) strings.push_back(&s);
   for (std::string* s : strings) s->assign(kStringCapacity, 'x');
   buffer_.resize(
       static_cast<std::size_t>(std::max(status_.getEncodedSize(), command_.getEncodedSize())));
@@ -365,23 +377,27 @@ void Daemon::note_obstacle_jumps() noexcept {
 
 void Daemon::pair_name(int k, std::string& out) const noexcept {
   const PairState& p = controller_->collision_world().pair(k);
+  pair_name(p.body_a, p.body_b, out);
+}
+
+void Daemon::pair_name(const BodyRef& a, const BodyRef& b, std::string& out) const noexcept {
   char text[2 * protocol::kMaxNameLength + 2];
   std::size_t n = 0;
-  const auto side = [&](const BodyRef& b, std::string_view name) {
+  const auto side = [&](const BodyRef& body, std::string_view name) {
     const std::size_t room = sizeof(text) - n;
-    const int sender = b.kind == BodyKind::kObstacle
-                           ? obstacle_ids_[static_cast<std::size_t>(b.index)].sender
+    const int sender = body.kind == BodyKind::kObstacle
+                           ? obstacle_ids_[static_cast<std::size_t>(body.index)].sender
                            : -1;
     const int w =
-        b.kind == BodyKind::kObstacle && sender >= 0
+        body.kind == BodyKind::kObstacle && sender >= 0
             ? protocol::obstacle_name(text + n, room, sender)
             : std::snprintf(text + n, room, "%.*s", static_cast<int>(name.size()), name.data());
     n = std::min(sizeof(text) - 1, n + static_cast<std::size_t>(std::max(0, w)));
   };
-  side(p.body_a, controller_->body_name(p.body_a));
+  side(a, controller_->body_name(a));
   if (n + 1 < sizeof(text)) text[n++] = '|';
   text[n] = '\0';
-  side(p.body_b, controller_->body_name(p.body_b));
+  side(b, controller_->body_name(b));
   assign_bounded(out, text);
 }
 
@@ -455,7 +471,30 @@ void Daemon::fill_status() noexcept {
         so3_log(want.rotation * ref.linear().transpose()).norm();
     status_.waypoints_queued[i] = controller_->waypoints_queued(k);
   }
+  fill_waypoint_outcomes();
   fill_replay_record();
+}
+
+void Daemon::fill_waypoint_outcomes() noexcept {
+  status_.pairs_inside_buffer = controller_ran_ ? controller_->stats().pairs_inside_buffer : 0;
+  for (int k = 0; k < controller_->num_arms(); ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    const WaypointProgress& p = controller_->waypoint_progress(k);
+    status_.waypoint_id[i] = p.id;
+    status_.waypoint_progress[i] = p.progress;
+    status_.goal_search[i] = protocol::wire(p.goal);
+    status_.joint_leg[i] = p.joint_leg ? 1 : 0;
+    status_.inside_buffer[i] = p.inside_buffer ? 1 : 0;
+    status_.waypoint_ends[i] = p.outcomes;
+    status_.ended_id[i] = p.outcome_id;
+    status_.waypoint_outcome[i] = protocol::wire(p.outcome);
+    status_.ended_distance[i] = p.outcome_distance;
+    if (p.blocked_by_pair) {
+      pair_name(p.blocking_a, p.blocking_b, status_.ended_pair[i]);
+    } else {
+      status_.ended_pair[i].clear();
+    }
+  }
 }
 
 void Daemon::fill_replay_record() noexcept {

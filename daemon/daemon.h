@@ -74,10 +74,12 @@ class Daemon {
   void measure() noexcept;  // q_measured_ from state_
   void note_obstacle_jumps() noexcept;
   // "<body>|<body>" of pair k, runtime obstacles named by their sender's id.
-  void pair_name(int k, std::string& out) const noexcept;
+  void pair_name(int k, std::string& out) const noexcept;  // of the last update's pair k
+  void pair_name(const BodyRef& a, const BodyRef& b, std::string& out) const noexcept;
   void reject(const Rejection& why) noexcept;
   void fill_command() noexcept;
   void fill_status() noexcept;
+  void fill_waypoint_outcomes() noexcept;
   void fill_replay_record() noexcept;
   template <typename Message>
   void publish(const std::string& channel, const Message& msg) noexcept;

@@ -375,6 +375,11 @@ ObstacleStatus CollisionWorld::detach_obstacle(int id) noexcept {
 }
 
 void CollisionWorld::update(std::span<const ArmData> data) noexcept {
+  probe(data);
+  link_previous();
+}
+
+void CollisionWorld::probe(std::span<const ArmData> data) noexcept {
   for (std::size_t i = 0; i < arms_.size(); ++i) {
     std::vector<Eigen::Isometry3d>& last = arms_[i].last_pose;
     const std::vector<Eigen::Isometry3d>& now = data[i].link_pose;
@@ -415,7 +420,6 @@ void CollisionWorld::update(std::span<const ArmData> data) noexcept {
   for (int k = 0; k < num_state_; ++k) {
     evaluate(candidates_[static_cast<std::size_t>(k)], state_[static_cast<std::size_t>(k)]);
   }
-  link_previous();
 }
 
 void CollisionWorld::offer(int a, int b, double lower) noexcept {

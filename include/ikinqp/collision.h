@@ -149,6 +149,9 @@ class CollisionWorld {
 
   // data[i] is arm i after forward_kinematics. Runs the broad and narrow phases.
   void update(std::span<const ArmData> data) noexcept;
+  // The same for a configuration that is only asked about (a goal check): the pairs are this
+  // probe's, but the next update() links its pairs to the last update()'s, not to the probe's.
+  void probe(std::span<const ArmData> data) noexcept;
 
   // Fills row (size dof(), may be a row of a column-major matrix) with the gradient of pair k's
   // distance over the global joint vector [m/rad or m/m]; zero if the pair is not within the
