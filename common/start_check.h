@@ -17,8 +17,9 @@ namespace ikinqp::config {
 // kMaxNameLength bytes; q_init (and q_posture) has one value per joint, within the joint limits
 // (continuous joints within limits::kMaxContinuousAngle). Then no candidate pair of the
 // controller (arm-arm and arm-environment, less parent-child and excluded pairs) penetrates at
-// q_init (closer than controller.d_buff is allowed: the controller climbs out of the buffer). Throws ConfigError naming the key, the joint (name, value,
-// limits) or the pair (the controller's pair name, distance).
+// q_init (closer than controller.d_buff is allowed: the controller climbs out of the buffer).
+// Throws ConfigError naming the key, the joint (name, value, limits) or the pair (the controller's
+// pair name, distance).
 void check_arms(const Scenario& scenario);
 
 // While alive, what urdfdom logs (console_bridge) is kept instead of printed, so that a refusal

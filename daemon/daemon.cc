@@ -51,6 +51,8 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
   if (options_.paper_mode)
     scenario_.controller = ControllerSettings::paper_mode(scenario_.controller);
   if (!options_.dump_qp.empty()) scenario_.controller.dump_qp = options_.dump_qp;
+  // Lockstep has no deadline: no solve is cut by time, so every cycle is reproducible.
+  if (lockstep_) scenario_.controller.qp_max_time = kNoSolveTimeCap;
   try {
     controller_ = config::make_controller(scenario_);
   } catch (const std::exception& e) {

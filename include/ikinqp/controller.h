@@ -91,7 +91,7 @@ struct CycleStats {
   // A solve of this cycle stopped at qp_max_time: the only input of a cycle that is not in the
   // log (the machine's speed), so a replay may differ from it.
   bool time_limited = false;
-  int pairs_inside_buffer = 0;      // checked pairs below d_buff: climbing out at escape_speed
+  int pairs_inside_buffer = 0;  // checked pairs below d_buff: climbing out at escape_speed
 };
 
 // How a waypoint's segment ended.

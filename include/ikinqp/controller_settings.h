@@ -17,6 +17,8 @@ enum class TrackingPolicy : std::uint8_t {
   kHold,    // the reference holds (v = 0) until the joints are back within the tolerance
 };
 
+inline constexpr double kNoSolveTimeCap = 1e9;  // [s] qp_max_time without a deadline
+
 struct ControllerSettings {
   double d_buff = 0.02;                   // clearance kept between any pair [m]
   double d_infl = 0.15;                   // pairs farther apart get no row [m]
@@ -43,7 +45,9 @@ struct ControllerSettings {
   bool warm_start = true;   // start each QP from the previous working set
   Profile profile = Profile::kQuintic;
   int qp_max_iterations = 500;    // working-set changes per solve
-  double qp_max_time = 5e-4;      // per solve [s]
+  // Per solve [s]: a real-time deadline, so the one input of a cycle a log cannot hold (the
+  // machine's speed). Without a deadline (lockstep, replay) it is kNoSolveTimeCap.
+  double qp_max_time = 5e-4;
   int obstacle_capacity = 16;     // runtime obstacle slots
   int obstacle_sets = 0;          // obstacle sets (perception frames)
   int obstacle_set_capacity = 0;  // primitives per set

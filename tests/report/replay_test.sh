@@ -58,6 +58,12 @@ if [ $rc -eq 2 ]; then
   attempt
   rc=$?
 fi
+if [ $rc -eq 3 ]; then
+  # Real time only: a solve the live daemon cut at qp_max_time on a busy machine (the replay names
+  # the cycle); from there on nothing is expected to match.
+  echo "replay_test: the replay differs from a cycle the live run's time cap shaped; accepted"
+  rc=0
+fi
 if [ $rc -eq 1 ] && [ "$sanitized" = 1 ] &&
   ! grep -q "Sanitizer\|runtime error" "$dir/$mode.replay.txt"; then
   echo "replay_test: the replay differs from the log; accepted under the sanitizers (timing)"

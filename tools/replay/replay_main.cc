@@ -4,6 +4,7 @@
 // of that STATUS; its COMMAND and STATUS go to a new log and are compared with the log's.
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
+#include <algorithm>
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdio>
@@ -37,7 +38,8 @@ constexpr const char* kUsage =
     "  --out       writes the replay's COMMAND and STATUS there\n"
     "  --lockstep / --realtime: the live daemon's mode (default: found from the log)\n"
     "  Exit 0: replayed (without --set: every COMMAND bit-identical); 1: differs; 2: cannot\n"
-    "  replay (a cycle or an input missing from the log, a truncated log, a bad option).\n";
+    "  replay (a cycle or an input missing from the log, a truncated log, a bad option); 3:\n"
+    "  differs from a cycle where the live run's QP time cap (real time only) cut a solve.\n";
 
 struct Options {
   std::string log, config, out;
@@ -73,8 +75,6 @@ std::optional<Options> parse(int argc, char** argv) {
   if (o.log.empty() || o.config.empty()) return std::nullopt;
   return o;
 }
-
-constexpr double kNoTimeCap = 1e9;  // [s]
 
 struct Failure : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -302,9 +302,23 @@ std::string list(const std::vector<std::int64_t>& v) {
   return s;
 }
 
+// 0: the same (or a what-if); 3: it differs first at a cycle the live run's time cap shaped
+// (a real-time deadline met on a busy machine: not in any log); 1: it differs otherwise.
 int verdict(const Options& o, const Tally& t) {
   const bool same = t.first_command_diff < 0 && t.not_in_log == 0 && t.status_differs == 0;
-  return !o.sets.empty() || same ? 0 : 1;
+  if (!o.sets.empty() || same) return 0;
+  std::int64_t first = t.first_status_diff;
+  if (t.first_command_diff >= 0 && (first < 0 || t.first_command_diff < first)) {
+    first = t.first_command_diff;
+  }
+  const bool capped = first >= 0 && std::find(t.capped_live.begin(), t.capped_live.end(), first) !=
+                                        t.capped_live.end();
+  if (capped && t.not_in_log == 0) {
+    std::printf("the first difference is at cycle %lld, which a time cap shaped in the live run\n",
+                static_cast<long long>(first));
+    return 3;
+  }
+  return 1;
 }
 
 int report(const Options& o, const Tally& t, const LoggedRun& run) {
@@ -339,7 +353,7 @@ int run(const Options& o) {
   ikinqp::config::Scenario sc = load(o);
   // No time cap here: the live run's caps are in the log (STATUS.time_capped); a replay on a busy
   // machine must not cut a solve the live daemon finished.
-  sc.controller.qp_max_time = kNoTimeCap;
+  sc.controller.qp_max_time = ikinqp::kNoSolveTimeCap;
   const LoggedRun logged = read_log(o.log, sc.lcm);
   if (logged.statuses.empty()) throw Failure(o.log + ": no STATUS in the log");
   ikinqp::daemon::Options dopt;

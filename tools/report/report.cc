@@ -302,6 +302,11 @@ std::string describe(const Summary& s) {
   o << "waypoint outcomes: REACHED " << w[1] << ", UNREACHABLE " << w[2] << ", BLOCKED " << w[3];
   if (s.waypoint_outcomes_unseen > 0) o << ", between logged STATUS " << s.waypoint_outcomes_unseen;
   o << "; cycles with a pair inside d_buff (climbing out) " << s.cycles_inside_buffer << "\n";
+  const std::int64_t ended = w[1] + w[2] + w[3];
+  if (ended > 0) {
+    o << "reach rate: " << fixed(static_cast<double>(w[1]) / static_cast<double>(ended), 3)
+      << " (REACHED of the " << ended << " waypoints whose segment ended)\n";
+  }
   o << "tracking: q_ref(cycle c) - q(first STATE with command_cycle c), " << s.matched_cycles
     << " of " << s.commands << " COMMAND cycles matched, " << s.tracking_samples
     << " joint samples: mean " << fixed(1e3 * s.tracking_mean, 3) << " mrad, std "
