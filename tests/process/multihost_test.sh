@@ -150,11 +150,12 @@ chrt -f 5 true 2> /dev/null || logger_priority=""
 # closed_loop LABEL SIM_NS REST_NS: sim in SIM_NS; daemon, logger and waypoints in REST_NS.
 closed_loop() {
   local label=$1 ns_sim=$2 ns=$3
-  # The logger first and ahead of what it logs (as netns-run --log does).
+  # The logger first, at real-time priority. Sim and daemon keep their priority: this test runs
+  # beside others, and a niced lockstep loop beside a busy test crawls (88 cycles/s seen).
   start "$ns" "$label.logger" $logger_priority lcm-logger -q -f --lcm-url="$url1" "$tmp/$label.lcmlog"
   sleep 0.5
-  start "$ns_sim" "$label.sim" nice -n 10 "$sim" --config "$remote" --lockstep
-  start "$ns" "$label.daemon" nice -n 10 "$daemon" --config "$remote" --lockstep
+  start "$ns_sim" "$label.sim" "$sim" --config "$remote" --lockstep
+  start "$ns" "$label.daemon" "$daemon" --config "$remote" --lockstep
   # In the background and waited for, so that a signal to this script is handled at once.
   ip netns exec "$ns" timeout --kill-after=3 110 "$wait_cycles" --lcm-url "$url1" --allow-remote \
     --cycles "$cycles" --timeout 100 \
