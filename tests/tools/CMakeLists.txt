@@ -20,4 +20,6 @@ if(TARGET ikinqp-daemon AND TARGET ikinqp-sim AND IKINQP_LCM_LOGGER)
       $<TARGET_FILE:ikinqp-sim> $<TARGET_FILE:ikinqp-daemon> $<TARGET_FILE:ikinqp-wait-cycles>
       $<TARGET_FILE:ikinqp-obstacles> $<TARGET_FILE:tools_sweep_log_check> ${config}
       "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304" ${CMAKE_CURRENT_BINARY_DIR}/sweep_state_clock.lcmlog)
+  # Alone, like the replay tests: its niced lockstep loop beside a busy test would crawl.
+  set_tests_properties(process.tools_sweep_state_clock PROPERTIES RUN_SERIAL TRUE)
 endif()
