@@ -145,14 +145,12 @@ start() {
   pids+=($!) names+=("$name")
 }
 
-logger_priority="chrt -f 5"
-chrt -f 5 true 2> /dev/null || logger_priority=""
 # closed_loop LABEL SIM_NS REST_NS: sim in SIM_NS; daemon, logger and waypoints in REST_NS.
 closed_loop() {
   local label=$1 ns_sim=$2 ns=$3
   # The logger first, at real-time priority. Sim and daemon keep their priority: this test runs
   # beside others, and a niced lockstep loop beside a busy test crawls (88 cycles/s seen).
-  start "$ns" "$label.logger" $logger_priority lcm-logger -q -f --lcm-url="$url1" "$tmp/$label.lcmlog"
+  start "$ns" "$label.logger" "$(dirname "$0")/rt-logger" "$url1" "$tmp/$label.lcmlog"
   sleep 0.5
   start "$ns_sim" "$label.sim" "$sim" --config "$remote" --lockstep
   start "$ns" "$label.daemon" "$daemon" --config "$remote" --lockstep
