@@ -113,9 +113,11 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
                                        &status_.last_obstacle_jump};
   for (std::string& s : status_.ended_pair) strings.push_back(&s);
   for (std::string* s : strings) s->assign(kStringCapacity, 'x');
+  set_time_caps(kMaxSolvesPerCycle);  // sized once: the cycle resizes within the capacity
   buffer_.resize(
       static_cast<std::size_t>(std::max(status_.getEncodedSize(), command_.getEncodedSize())));
   for (std::string* s : strings) s->clear();
+  set_time_caps(0);
 
   std::uint64_t usec = 0;
   if (sd_watchdog_enabled(0, &usec) > 0) {
@@ -333,6 +335,10 @@ void Daemon::update() noexcept {
   }
   CycleInput input;
   new (&input.q_measured) Eigen::Map<const Eigen::VectorXd>(q_measured_.data(), q_measured_.size());
+  if (replay_clock_ != nullptr) {
+    input.time_caps = std::span(replay_clock_->time_caps)
+                          .first(static_cast<std::size_t>(replay_clock_->num_time_caps));
+  }
   outcome_ = controller_->update(input);
   if (outcome_ == CycleOutcome::kTrackingFault) ++resyncs_;
   controller_ran_ = true;
@@ -509,8 +515,20 @@ void Daemon::fill_replay_record() noexcept {
   status_.waypoint_hash = static_cast<std::int64_t>(tag(LcmIo::Channel::kWaypoint).hash);
   status_.obstacle_seq = tag(LcmIo::Channel::kObstacle).seq;
   status_.obstacle_hash = static_cast<std::int64_t>(tag(LcmIo::Channel::kObstacle).hash);
-  // A solve stopped by its time cap: the one thing in a cycle that depends on the machine.
-  status_.time_capped = controller_ran_ && controller_->stats().time_limited;
+  // Solves stopped by their time cap: the one thing in a cycle that depends on the machine.
+  const CycleStats& st = controller_->stats();
+  set_time_caps(controller_ran_ ? st.num_time_caps : 0);
+  for (int i = 0; i < status_.num_time_caps; ++i) {
+    const SolveTimeCap& cap = st.time_caps[static_cast<std::size_t>(i)];
+    status_.time_cap_solve[static_cast<std::size_t>(i)] = static_cast<std::int8_t>(cap.solve);
+    status_.time_cap_step[static_cast<std::size_t>(i)] = cap.step;
+  }
+}
+
+void Daemon::set_time_caps(int count) noexcept {
+  status_.num_time_caps = static_cast<std::int8_t>(count);
+  status_.time_cap_solve.resize(static_cast<std::size_t>(count));  // within the set-up capacity
+  status_.time_cap_step.resize(static_cast<std::size_t>(count));
 }
 
 template <typename Message>

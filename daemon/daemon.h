@@ -55,6 +55,9 @@ class Daemon {
   struct ClockReadings {
     double state_age = -1.0;  // STATUS.state_age [s]
     std::int64_t utime = 0;   // STATUS.utime (real time) [us]
+    // STATUS.time_cap_*: where the live cycle's solves ran out of time
+    std::array<SolveTimeCap, kMaxSolvesPerCycle> time_caps{};
+    int num_time_caps = 0;
   };
   void replay_clock(const ClockReadings* readings) noexcept { replay_clock_ = readings; }
 
@@ -81,6 +84,7 @@ class Daemon {
   void fill_status() noexcept;
   void fill_waypoint_outcomes() noexcept;
   void fill_replay_record() noexcept;
+  void set_time_caps(int count) noexcept;  // STATUS.num_time_caps and its arrays
   template <typename Message>
   void publish(const std::string& channel, const Message& msg) noexcept;
   void run_lockstep() noexcept;

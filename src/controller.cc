@@ -617,10 +617,8 @@ bool Controller::solve_softened() noexcept {
     soft_qp_.lbA()[k] = below ? std::fmin(qp_.lbA()[k], 0.0) : qp_.lbA()[k];
     soft_qp_.ubA()[k] = qp_.ubA()[k];
   }
-  const QpStatus status = soft_solver_.solve(soft_qp_);
+  const QpStatus status = run_solver(soft_solver_, soft_qp_);
   stats_.fallback_status = status;
-  stats_.solve_time += soft_solver_.result().solve_time;
-  stats_.time_limited = stats_.time_limited || status == QpStatus::kTimeLimit;
   if (status != QpStatus::kOptimal) return false;
   stats_.slack = soft_solver_.result().x()[n_];
   stats_.nwsr = soft_solver_.result().nwsr;
@@ -642,8 +640,11 @@ CycleOutcome Controller::update(const CycleInput& input) noexcept {
   stats_.reason = "";
   stats_.acceleration_scale = 1.0;
   stats_.jerk_relaxed = false;
-  stats_.time_limited = false;
+  stats_.num_time_caps = 0;
+  solves_ = 0;
+  replayed_caps_ = input.time_caps;
   if (!apply_tracking_policy(input)) solve_cycle(start);
+  replayed_caps_ = {};
   world_->advance_obstacles(dt_);  // where the obstacles will be at the next cycle
   ++stats_.cycle;
   stats_.cycle_time = seconds_since(start);
@@ -713,9 +714,23 @@ void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexce
 }
 
 QpStatus Controller::solve_qp() noexcept {
-  const QpStatus status = solver_.solve(qp_);
-  stats_.solve_time += solver_.result().solve_time;
-  stats_.time_limited = stats_.time_limited || status == QpStatus::kTimeLimit;
+  return run_solver(solver_, qp_);
+}
+
+QpStatus Controller::run_solver(QpSolver& solver, const QpProblem& qp) noexcept {
+  static_assert(kMaxSolvesPerCycle ==
+                1 + std::size(kJerkScales) + std::size(kAccelerationScales) + 1);
+  const int index = solves_++;
+  int cap_step = -1;
+  for (const SolveTimeCap& cap : replayed_caps_) {
+    if (cap.solve == index) cap_step = cap.step;
+  }
+  const QpStatus status = solver.solve(qp, cap_step);
+  stats_.solve_time += solver.result().solve_time;
+  if (status == QpStatus::kTimeLimit && stats_.num_time_caps < kMaxSolvesPerCycle) {
+    stats_.time_caps[static_cast<std::size_t>(stats_.num_time_caps++)] = {index,
+                                                                          solver.result().steps};
+  }
   return status;
 }
 

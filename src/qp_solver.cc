@@ -820,9 +820,9 @@ bool QpSolver::most_violated(const QpProblem& problem, int& id, int& side) noexc
   return id >= 0;
 }
 
-QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
-  const auto start = std::chrono::steady_clock::now();
-  start_ = start;
+QpStatus QpSolver::solve(const QpProblem& problem, int time_cap_step) noexcept {
+  start_ = std::chrono::steady_clock::now();
+  time_cap_step_ = time_cap_step;
   n_ = problem.n();
   m_ = problem.m();
   q_ = 0;
@@ -832,6 +832,7 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
   result_.m_ = std::min(m_, max_m_);
   result_.nwsr = 0;
   result_.iterations = 0;
+  result_.steps = 0;
   result_.iteration_limit_hit = false;
   result_.time_limit_hit = false;
   result_.warm_started = false;
@@ -872,6 +873,12 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
     drop_wrong_sign_multipliers(problem);
   }
 
+  return iterate(problem);
+}
+
+// Dual iterations: the most violated constraint enters the working set (members leave on the
+// way) until none is violated or a limit stops the solve.
+QpStatus QpSolver::iterate(const QpProblem& problem) noexcept {
   bool polished = false;
   bool projected = true;  // x is exactly the working set's equality point (no steps taken)
   for (;;) {
@@ -896,69 +903,81 @@ QpStatus QpSolver::solve(const QpProblem& problem) noexcept {
     }
     ++result_.iterations;
     ensure_factors();  // J and R are formed only once a step is needed
-    const double bound = side * constraint_bound(problem, p, side);
-    double u_plus = 0.0;  // multiplier of p while it enters
-    for (;;) {
-      if (result_.nwsr >= settings_.max_iterations) {
-        result_.iteration_limit_hit = true;
-        return finish(problem, QpStatus::kIterationLimit);
-      }
-      if (seconds_since(start) > settings_.max_time) {
-        result_.time_limit_hit = true;
-        return finish(problem, QpStatus::kTimeLimit);
-      }
-      const int q = q_;
-      compute_d(p, side);
-      auto z = z_.head(n);
-      z.noalias() = J_.middleCols(q, n - q).topRows(n) * d_.segment(q, n - q);
-      const double d2_norm2 = d_.segment(q, n - q).squaredNorm();
-      const double d_norm2 = d_.head(n).squaredNorm();
-      // r = R^-1 d1 by back substitution.
-      for (int j = q - 1; j >= 0; --j) {
-        const double dot = R_.row(j).segment(j + 1, q - j - 1).dot(r_.segment(j + 1, q - j - 1));
-        r_[j] = (d_[j] - dot) / R_(j, j);
-      }
-      // maxCoeff of an empty vector asserts in Debug builds.
-      const double r_floor = 1e-14 * std::max(1.0, q > 0 ? r_.head(q).cwiseAbs().maxCoeff() : 0.0);
-      double t1 = kInf;  // dual step until a working-set multiplier reaches zero
-      int k = -1;
-      for (int j = 0; j < q; ++j) {
-        if (r_[j] > r_floor) {
-          const double t = u_[j] / r_[j];
-          if (t < t1) {
-            t1 = t;
-            k = j;
-          }
-        }
-      }
-      const double tol = settings_.dependency_tolerance;
-      const bool dependent = d2_norm2 <= tol * tol * d_norm2;
-      const double slack = side * constraint_value(p) - bound;  // < 0 while p is violated
-      double t2 = kInf;                                         // primal step to satisfy p
-      if (!dependent) {
-        t2 = std::max(-slack, 0.0) / d2_norm2;
-      }
-      const double t = std::min(t1, t2);
-      if (t == kInf) {
-        return finish(problem, QpStatus::kInfeasible);
-      }
-      if (t2 < kInf) {
-        x_.head(n) += t * z;
-        projected = false;
-      }
-      u_.head(q) -= t * r_.head(q);
-      u_plus += t;
-      if (t2 <= t1) {
-        if (!add_to_working_set(p, side, u_plus)) {
-          return finish(problem, QpStatus::kNumericalFailure);
-        }
-        ++result_.nwsr;
-        break;
-      }
-      u_[k] = 0.0;
-      drop_from_working_set(k);
-      ++result_.nwsr;
+    const QpStatus status = add_violated(problem, p, side, projected);
+    if (status != QpStatus::kOptimal) return finish(problem, status);
+  }
+}
+
+// Limits checked before every step: working-set changes, then time, or, when a replay gives
+// it, the step at which the live solve's time ran out (so the replay stops where it did).
+QpStatus QpSolver::budget_status() noexcept {
+  if (result_.nwsr >= settings_.max_iterations) {
+    result_.iteration_limit_hit = true;
+    return QpStatus::kIterationLimit;
+  }
+  const bool out_of_time = time_cap_step_ >= 0 ? result_.steps >= time_cap_step_
+                                               : seconds_since(start_) > settings_.max_time;
+  if (out_of_time) {
+    result_.time_limit_hit = true;
+    return QpStatus::kTimeLimit;
+  }
+  ++result_.steps;
+  return QpStatus::kOptimal;
+}
+
+// Steps until p (violated, on `side`) enters; each blocking member leaves on the way.
+// kOptimal: p entered. `projected` is cleared by a primal step.
+QpStatus QpSolver::add_violated(const QpProblem& problem, int p, int side,
+                                bool& projected) noexcept {
+  const int n = n_;
+  const double bound = side * constraint_bound(problem, p, side);
+  double u_plus = 0.0;  // multiplier of p while it enters
+  for (;;) {
+    if (const QpStatus budget = budget_status(); budget != QpStatus::kOptimal) return budget;
+    const int q = q_;
+    compute_d(p, side);
+    auto z = z_.head(n);
+    z.noalias() = J_.middleCols(q, n - q).topRows(n) * d_.segment(q, n - q);
+    const double d2_norm2 = d_.segment(q, n - q).squaredNorm();
+    const double d_norm2 = d_.head(n).squaredNorm();
+    // r = R^-1 d1 by back substitution.
+    for (int j = q - 1; j >= 0; --j) {
+      const double dot = R_.row(j).segment(j + 1, q - j - 1).dot(r_.segment(j + 1, q - j - 1));
+      r_[j] = (d_[j] - dot) / R_(j, j);
     }
+    // maxCoeff of an empty vector asserts in Debug builds.
+    const double r_floor = 1e-14 * std::max(1.0, q > 0 ? r_.head(q).cwiseAbs().maxCoeff() : 0.0);
+    double t1 = kInf;  // dual step until a working-set multiplier reaches zero
+    int k = -1;
+    for (int j = 0; j < q; ++j) {
+      if (r_[j] > r_floor) {
+        const double t = u_[j] / r_[j];
+        if (t < t1) {
+          t1 = t;
+          k = j;
+        }
+      }
+    }
+    const double tol = settings_.dependency_tolerance;
+    const bool dependent = d2_norm2 <= tol * tol * d_norm2;
+    const double slack = side * constraint_value(p) - bound;  // < 0 while p is violated
+    const double t2 = dependent ? kInf : std::max(-slack, 0.0) / d2_norm2;  // primal step
+    const double t = std::min(t1, t2);
+    if (t == kInf) return QpStatus::kInfeasible;
+    if (t2 < kInf) {
+      x_.head(n) += t * z;
+      projected = false;
+    }
+    u_.head(q) -= t * r_.head(q);
+    u_plus += t;
+    if (t2 <= t1) {
+      if (!add_to_working_set(p, side, u_plus)) return QpStatus::kNumericalFailure;
+      ++result_.nwsr;
+      return QpStatus::kOptimal;
+    }
+    u_[k] = 0.0;
+    drop_from_working_set(k);
+    ++result_.nwsr;
   }
 }
 

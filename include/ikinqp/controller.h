@@ -9,11 +9,13 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <limits>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -57,10 +59,22 @@ enum class CycleOutcome : std::uint8_t {
                    // tracking policy was applied (resync, or hold with v = 0)
 };
 
+// A solve that its time cap (qp_max_time) stopped: the one thing in a cycle that depends on the
+// machine. A replay gives the live cycle's back (CycleInput::time_caps), and its solve stops at
+// the same step.
+struct SolveTimeCap {
+  int solve = 0;  // which solve of the cycle (0: the first; at most kMaxSolvesPerCycle)
+  int step = 0;   // the solver step it stopped before (QpResult::steps)
+};
+// The first solve, its jerk-relaxed and acceleration-relaxed repeats, the softened one.
+inline constexpr int kMaxSolvesPerCycle = 11;
+
 // What a cycle is given (ruckig-style: a plain struct the caller fills).
 struct CycleInput {
   // Measured joint positions [rad], stacked as q(); size 0: no measurement this cycle.
   Eigen::Map<const Eigen::VectorXd> q_measured{nullptr, 0};
+  // Replay only: the time caps the live cycle met, in place of the clock.
+  std::span<const SolveTimeCap> time_caps{};
 };
 
 const char* to_string(CycleOutcome outcome) noexcept;
@@ -88,9 +102,9 @@ struct CycleStats {
   // Smooth reference (jerk_limit): true when this cycle was solved without the jerk bound and
   // the jerk-limited braking profiles (the outcome is then kAccelerationRelaxed).
   bool jerk_relaxed = false;
-  // A solve of this cycle stopped at qp_max_time: the only input of a cycle that is not in the
-  // log (the machine's speed), so a replay may differ from it.
-  bool time_limited = false;
+  // The solves of this cycle stopped at qp_max_time, in order (a replay needs them back).
+  std::array<SolveTimeCap, kMaxSolvesPerCycle> time_caps{};
+  int num_time_caps = 0;
   int pairs_inside_buffer = 0;  // checked pairs below d_buff: climbing out at escape_speed
 };
 
@@ -215,7 +229,9 @@ class Controller {
   // Tracking check of update(); true when the cycle is done (held).
   bool apply_tracking_policy(const CycleInput& input) noexcept;
   void solve_cycle(std::chrono::steady_clock::time_point start) noexcept;
-  QpStatus solve_qp() noexcept;  // solver_ on qp_, its time added to the cycle's
+  QpStatus solve_qp() noexcept;  // solver_ on qp_, through run_solver
+  // Every solve of a cycle: numbered, timed, its time cap recorded or (replay) given back.
+  QpStatus run_solver(QpSolver& solver, const QpProblem& qp) noexcept;
   QpStatus relax_jerk(QpStatus status, CycleOutcome entry) noexcept;
   QpStatus relax_acceleration(CycleOutcome entry) noexcept;
   void fill_qp() noexcept;
@@ -271,8 +287,10 @@ class Controller {
   // needed wider ones this cycle.
   bool smooth_active_ = false;
   int smooth_joints_relaxed_ = 0;
-  std::vector<ArmData> check_data_;  // goal configurations' kinematics for goal_clear
-  std::vector<char> arm_inside_;     // per arm: a pair below d_buff this cycle
+  int solves_ = 0;                                 // solves so far in this cycle
+  std::span<const SolveTimeCap> replayed_caps_{};  // CycleInput::time_caps of this cycle
+  std::vector<ArmData> check_data_;                // goal configurations' kinematics for goal_clear
+  std::vector<char> arm_inside_;                   // per arm: a pair below d_buff this cycle
 };
 
 }  // namespace ikinqp

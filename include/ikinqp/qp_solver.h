@@ -66,6 +66,7 @@ class QpResult {
   int nwsr = 0;             // working-set changes (additions + removals), the paper's nWSR
   int nac = 0;              // active bounds + rows in the final working set
   int iterations = 0;       // outer iterations (violated constraints chosen)
+  int steps = 0;            // primal/dual steps taken (the limits are checked before each)
   double solve_time = 0.0;  // [s] wall time of solve()
   bool iteration_limit_hit = false;
   bool time_limit_hit = false;
@@ -86,7 +87,9 @@ class QpSolver {
  public:
   QpSolver(int max_n, int max_m, const QpSettings& settings = QpSettings());
 
-  QpStatus solve(const QpProblem& problem) noexcept;
+  // time_cap_step >= 0 (a replay): the solve ends with kTimeLimit before that step, as a live
+  // solve whose max_time ran out there did (QpResult::steps); max_time is then not checked.
+  QpStatus solve(const QpProblem& problem, int time_cap_step = -1) noexcept;
   const QpResult& result() const noexcept { return result_; }
 
   // The next solve starts cold (the working set of the last solve is forgotten).
@@ -142,6 +145,9 @@ class QpSolver {
   void ensure_factors() noexcept;
   void drop_wrong_sign_multipliers(const QpProblem& problem) noexcept;
   bool most_violated(const QpProblem& problem, int& id, int& side) noexcept;
+  QpStatus iterate(const QpProblem& problem) noexcept;
+  QpStatus budget_status() noexcept;  // kOptimal: within max_iterations and the time cap
+  QpStatus add_violated(const QpProblem& problem, int p, int side, bool& projected) noexcept;
   QpStatus finish(const QpProblem& problem, QpStatus status) noexcept;
 
   int max_n_;
@@ -173,6 +179,7 @@ class QpSolver {
   int m_finite_ = 0;
   bool row_value_known_ = false;  // row_value_ holds A x at the final x (finish() reuses it)
   std::chrono::steady_clock::time_point start_;
+  int time_cap_step_ = -1;  // of this solve (solve()'s argument)
   Eigen::VectorXd x_;
   Eigen::VectorXd u_;            // multipliers of the working set (>= 0 for the side used)
   Eigen::VectorXd d_;            // J' n_p

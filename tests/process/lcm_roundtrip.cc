@@ -146,7 +146,9 @@ ikinqp::status_t sample_status() {
   m.waypoint_hash = 6;
   m.obstacle_seq = 2;
   m.obstacle_hash = 7;
-  m.time_capped = 1;
+  m.num_time_caps = 2;
+  m.time_cap_solve = {0, 10};
+  m.time_cap_step = {17, 3};
   m.waypoint_id = {12, 40};
   m.waypoint_progress = {0.25, 1.0};
   m.goal_search = {ikinqp::status_t::GOAL_FOUND, ikinqp::status_t::GOAL_NOT_FOUND};

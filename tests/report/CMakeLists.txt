@@ -12,15 +12,12 @@ find_program(IKINQP_LCM_LOGGER lcm-logger)
 if(TARGET ikinqp-replay AND TARGET ikinqp-sim AND IKINQP_LCM_LOGGER)
   add_executable(report_log_cut log_cut.cc)
   target_link_libraries(report_log_cut PRIVATE ikinqp_lcmtypes ikinqp_warnings)
-  foreach(mode lockstep realtime)
+  foreach(mode lockstep realtime realtime_capped)
     add_test(NAME process.replay_${mode}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_test.sh ${mode}
         ${PROJECT_SOURCE_DIR}/tests/process/netns-run ${PROJECT_BINARY_DIR}
         ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms.yaml
         "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304" ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(process.replay_${mode} PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
-    if(IKINQP_SANITIZE)
-      set_tests_properties(process.replay_${mode} PROPERTIES ENVIRONMENT IKINQP_SANITIZED=1)
-    endif()
   endforeach()
 endif()

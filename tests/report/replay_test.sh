@@ -6,19 +6,21 @@
 #   replay_test.sh lockstep|realtime NETNS BIN_DIR CONFIG URL DIR
 # lockstep: the two-arm scenario with waypoints and runtime obstacles (add, move with a velocity,
 # attach, remove). realtime: the daemon at its rate, the sim --realtime, waypoints sent while it
-# runs (over 10 s). A log the logger lost a packet of is detected by the replay: retried once.
+# runs (over 10 s). realtime_capped: the same with qp_max_time 10 us, so that solves run out of
+# time on any machine: the replay stops them at the same steps (it must say it did). A log the
+# logger lost a packet of is detected by the replay: retried once.
 set -u
 [ $# -eq 6 ] || { echo "replay_test.sh: expected 6 arguments" >&2; exit 2; }
 mode=$1 netns=$2 bin=$3 config=$4 url=$5 dir=$6
 mkdir -p "$dir"
 log=$dir/$mode.lcmlog
-# Under ASan + UBSan (IKINQP_SANITIZED=1, set by tests/report/CMakeLists.txt) building the two-arm
-# QP alone takes about 1 ms, more than qp_max_time (0.5 ms; the loader allows at most one 1 ms
-# period): the live run's clock then shapes cycles (solves stopped at their cap) that
-# the replay, which has no time caps, does not repeat. There a differing replay (exit 1) is
-# reported and accepted; every other check holds.
-sanitized=${IKINQP_SANITIZED:-0}
-
+if [ "$mode" = realtime_capped ]; then
+  capped=$dir/capped.yaml
+  ln -sfn "$(cd "$(dirname "$config")" && pwd)/gen3" "$dir/gen3"  # its relative paths
+  sed 's/^controller:$/controller:\n  qp_max_time: 1.0e-5/' "$config" > "$capped"
+  grep -q "qp_max_time: 1.0e-5" "$capped" || { echo "replay_test: no controller: in $config"; exit 2; }
+  config=$capped
+fi
 run_lockstep() {
   local obs="$bin/tools/ikinqp-obstacles --config $config --lcm-url '$url'"
   local driver="$bin/tools/ikinqp-waypoints --config $config --lcm-url '$url' --append-all --count 3 --duration 1.5 &&
@@ -33,6 +35,8 @@ run_lockstep() {
     -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 3000 --timeout 180 \
     -- bash -c "$driver"
 }
+
+run_realtime_capped() { run_realtime; }
 
 run_realtime() {
   "$netns" --timeout 200 \
@@ -58,18 +62,11 @@ if [ $rc -eq 2 ]; then
   attempt
   rc=$?
 fi
-if [ $rc -eq 3 ]; then
-  # Real time only: a solve the live daemon cut at qp_max_time on a busy machine (the replay names
-  # the cycle); from there on nothing is expected to match.
-  echo "replay_test: the replay differs from a cycle the live run's time cap shaped; accepted"
-  rc=0
-fi
-if [ $rc -eq 1 ] && [ "$sanitized" = 1 ] &&
-  ! grep -q "Sanitizer\|runtime error" "$dir/$mode.replay.txt"; then
-  echo "replay_test: the replay differs from the log; accepted under the sanitizers (timing)"
-  rc=0
-fi
 [ $rc -eq 0 ] || { echo "replay_test: the replay differs from the log (exit $rc)"; exit 1; }
+if [ "$mode" = realtime_capped ] && ! grep -q "time cap stopped" "$dir/$mode.replay.txt"; then
+  echo "replay_test: no solve of the live run met its 10 us cap: the test proves nothing"
+  exit 1
+fi
 
 # A log without one cycle's STATUS, and a cut file: the replay stops and names the cycle.
 "$bin/tests/report/report_log_cut" "$log" "$dir/$mode.cut.lcmlog" IKINQP_STATUS 1000 > /dev/null ||

@@ -72,7 +72,7 @@ status_t status(std::int64_t cycle, std::int8_t outcome, double cycle_time_ms, i
   s.state_seq = s.state_hash = s.waypoint_seq = s.waypoint_hash = 0;
   s.obstacle_seq = s.obstacle_hash = 0;
   s.state_step = cycle;
-  s.time_capped = 0;
+  s.num_time_caps = 0;
   s.waypoint_id = {0};
   s.waypoint_progress = {0.0};
   s.goal_search = {std::int8_t{status_t::GOAL_NONE}};

@@ -647,5 +647,58 @@ TEST(Controller, PairsBeyondTheCapacityAreLeftOutAndCounted) {
   EXPECT_GE(c->stats().min_distance, sc.controller.d_buff);
 }
 
+// The replay's contract (tools/replay): a cycle's solves stopped by qp_max_time, given back as
+// CycleInput::time_caps to a controller without a time cap, stop at the same steps, so every
+// cycle comes out bit-identical. Caps of 1-100 us stop solves at steps that depend on the
+// machine; the replaying controller never sees the clock.
+struct CapCounts {
+  int cycles = 0;        // with a capped solve
+  int later_steps = 0;   // caps after a solve's first step
+  bool differs = false;  // an uncapped controller's motion differs
+};
+
+void replay_with_time_caps(double max_time, CapCounts& n) {
+  config::Scenario sc = scenario("scenario3_two_arms");
+  auto replay = controller(sc);  // a cap of 1 s, never reached
+  auto uncapped = controller(sc);
+  sc.controller.qp_max_time = max_time;
+  auto live = config::make_controller(sc);
+  live->reset(config::initial_configuration(sc));
+  testing::SphereWaypoints left(sc.waypoints, 5), right(sc.waypoints, 6);
+  for (int k = 0; k < 2000; ++k) {
+    if (k % 500 == 0) {
+      const Waypoint a = left.next(1.0), b = right.next(1.0);
+      for (Controller* c : {live.get(), replay.get(), uncapped.get()}) {
+        ASSERT_EQ(c->add_waypoint(0, a), WaypointError::kNone);
+        ASSERT_EQ(c->add_waypoint(1, b), WaypointError::kNone);
+      }
+    }
+    live->update();
+    const CycleStats& st = live->stats();
+    CycleInput input;
+    input.time_caps = std::span(st.time_caps).first(static_cast<std::size_t>(st.num_time_caps));
+    replay->update(input);
+    uncapped->update();
+    ASSERT_TRUE(replay->q() == live->q()) << "cap " << max_time << " s, cycle " << k;
+    ASSERT_EQ(replay->stats().num_time_caps, st.num_time_caps) << "cycle " << k;
+    ASSERT_EQ(replay->stats().outcome, st.outcome) << "cycle " << k;
+    n.cycles += st.num_time_caps > 0;
+    for (int i = 0; i < st.num_time_caps; ++i) n.later_steps += st.time_caps[i].step > 0;
+    n.differs = n.differs || uncapped->q() != live->q();
+  }
+}
+
+TEST(Controller, TimeCapsGivenBackRepeatTheCycleExactly) {
+  CapCounts n;
+  for (const double max_time : {1e-6, 3e-6, 1e-5, 3e-5, 1e-4}) {  // [s]
+    replay_with_time_caps(max_time, n);
+    if (HasFatalFailure()) return;
+  }
+  std::printf("cycles with a capped solve: %d; caps after a solve's first step: %d\n", n.cycles,
+              n.later_steps);
+  EXPECT_GT(n.cycles, 0);  // not vacuous: the caps did shape cycles
+  EXPECT_GT(n.later_steps, 0);
+  EXPECT_TRUE(n.differs);  // and without them the motion is another
+}
 }  // namespace
 }  // namespace ikinqp

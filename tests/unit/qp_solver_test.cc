@@ -633,6 +633,40 @@ TEST(QpSolver, IterationAndTimeCapsAreReported) {
   EXPECT_STREQ(to_string(timed.result().status), "time limit");
 }
 
+// A replayed time cap (solve's time_cap_step): the solve ends with kTimeLimit before that step,
+// whatever the clock, and the same cap gives the same iterate; a cap past the last step changes
+// nothing.
+TEST(QpSolver, ReplayedTimeCapStopsAtTheGivenStep) {
+  std::mt19937 rng(11);
+  ProblemOptions options;
+  options.free_fraction = 0.0;
+  const QpProblem p = random_problem(rng, 10, 30, options);
+  QpSolver full(10, 30, untimed());
+  ASSERT_EQ(full.solve(p), QpStatus::kOptimal);
+  const int steps = full.result().steps;
+  ASSERT_GT(steps, 2);
+  for (int cap = 0; cap < steps; ++cap) {
+    QpSolver a(10, 30, untimed()), b(10, 30, untimed());
+    ASSERT_EQ(a.solve(p, cap), QpStatus::kTimeLimit) << "cap " << cap;
+    EXPECT_TRUE(a.result().time_limit_hit);
+    EXPECT_EQ(a.result().steps, cap);
+    ASSERT_EQ(b.solve(p, cap), QpStatus::kTimeLimit);
+    EXPECT_TRUE(a.result().x() == b.result().x()) << "cap " << cap;
+    EXPECT_FALSE(a.result().x() == full.result().x()) << "cap " << cap;
+  }
+  QpSolver past(10, 30, untimed());
+  ASSERT_EQ(past.solve(p, steps), QpStatus::kOptimal);
+  EXPECT_TRUE(past.result().x() == full.result().x());
+  // A live cap (max_time 0) is recorded at the step a replay gives back.
+  QpSettings timed = untimed();
+  timed.max_time = 0.0;
+  QpSolver live(10, 30, timed);
+  ASSERT_EQ(live.solve(p), QpStatus::kTimeLimit);
+  QpSolver replayed(10, 30, untimed());
+  ASSERT_EQ(replayed.solve(p, live.result().steps), QpStatus::kTimeLimit);
+  EXPECT_TRUE(replayed.result().x() == live.result().x());
+}
+
 // ---- Warm start on a drifting sequence -------------------------------------------------------
 
 // Two 7-dof arms: H = J'J + lambda I with J block diagonal 2 x (6x7), unit-ish rows.

@@ -38,8 +38,8 @@ constexpr const char* kUsage =
     "  --out       writes the replay's COMMAND and STATUS there\n"
     "  --lockstep / --realtime: the live daemon's mode (default: found from the log)\n"
     "  Exit 0: replayed (without --set: every COMMAND bit-identical); 1: differs; 2: cannot\n"
-    "  replay (a cycle or an input missing from the log, a truncated log, a bad option); 3:\n"
-    "  differs from a cycle where the live run's QP time cap (real time only) cut a solve.\n";
+    "  replay (a cycle or an input missing from the log, a truncated log, a bad option).\n"
+    "  A solve the live run's time cap stopped is stopped at the same step (not with --set).\n";
 
 struct Options {
   std::string log, config, out;
@@ -244,7 +244,7 @@ std::vector<std::uint8_t> status_without_timing(ikinqp::status_t s, const ikinqp
 struct Tally {
   std::int64_t statuses = 0, cycles = 0, commands = 0, identical = 0, not_in_log = 0;
   std::int64_t status_differs = 0, first_command_diff = -1, first_status_diff = -1;
-  std::vector<std::int64_t> capped_live, capped_replay;  // cycles a time cap shaped
+  std::int64_t capped = 0;  // cycles whose live solves a time cap stopped
 };
 
 void write_event(lcm::LogFile* out, std::int64_t t, const std::string& ch,
@@ -291,34 +291,27 @@ void replay_one(Daemon& d, const Status& s, const LoggedRun& run,
     ++t.status_differs;
     if (t.first_status_diff < 0) t.first_status_diff = cycle;
   }
-  if (s.msg.time_capped != 0) t.capped_live.push_back(cycle);
-  if (st.time_capped != 0 && s.msg.time_capped == 0) t.capped_replay.push_back(cycle);
+  if (s.msg.num_time_caps > 0) ++t.capped;
 }
 
-std::string list(const std::vector<std::int64_t>& v) {
-  std::string s;
-  for (std::size_t i = 0; i < v.size() && i < 20; ++i) s += " " + std::to_string(v[i]);
-  if (v.size() > 20) s += " ...";
-  return s;
+// The clock readings of a logged cycle; a what-if (`replay_caps` false) solves without the live
+// run's time caps, which belong to other problems.
+void clock_readings(const ikinqp::status_t& m, bool replay_caps, Daemon::ClockReadings& clock) {
+  clock.state_age = m.state_age;
+  clock.utime = m.utime;
+  clock.num_time_caps = 0;
+  if (!replay_caps) return;
+  const auto n = std::min<std::size_t>(static_cast<std::size_t>(std::max<int>(m.num_time_caps, 0)),
+                                       clock.time_caps.size());
+  for (std::size_t i = 0; i < n; ++i)
+    clock.time_caps[i] = {m.time_cap_solve[i], m.time_cap_step[i]};
+  clock.num_time_caps = static_cast<int>(n);
 }
 
-// 0: the same (or a what-if); 3: it differs first at a cycle the live run's time cap shaped
-// (a real-time deadline met on a busy machine: not in any log); 1: it differs otherwise.
+// 0: the same (or a what-if); 1: it differs.
 int verdict(const Options& o, const Tally& t) {
   const bool same = t.first_command_diff < 0 && t.not_in_log == 0 && t.status_differs == 0;
-  if (!o.sets.empty() || same) return 0;
-  std::int64_t first = t.first_status_diff;
-  if (t.first_command_diff >= 0 && (first < 0 || t.first_command_diff < first)) {
-    first = t.first_command_diff;
-  }
-  const bool capped = first >= 0 && std::find(t.capped_live.begin(), t.capped_live.end(), first) !=
-                                        t.capped_live.end();
-  if (capped && t.not_in_log == 0) {
-    std::printf("the first difference is at cycle %lld, which a time cap shaped in the live run\n",
-                static_cast<long long>(first));
-    return 3;
-  }
-  return 1;
+  return !o.sets.empty() || same ? 0 : 1;
 }
 
 int report(const Options& o, const Tally& t, const LoggedRun& run) {
@@ -337,13 +330,11 @@ int report(const Options& o, const Tally& t, const LoggedRun& run) {
     std::printf(" (first differing at cycle %lld)", static_cast<long long>(t.first_status_diff));
   }
   std::printf("\n");
-  if (!t.capped_live.empty()) {
-    std::printf("cycles a QP time cap shaped in the live run (not reproducible exactly): %zu:%s\n",
-                t.capped_live.size(), list(t.capped_live).c_str());
-  }
-  if (!t.capped_replay.empty()) {
-    std::printf("cycles a QP time cap shaped in this replay only (a slower machine): %zu:%s\n",
-                t.capped_replay.size(), list(t.capped_replay).c_str());
+  if (t.capped > 0) {
+    std::printf(
+        "cycles with a solve the live run's time cap stopped (stopped at the same step "
+        "here): %lld\n",
+        static_cast<long long>(t.capped));
   }
   if (run.truncated) std::printf("the log ends in a cut event (truncated file)\n");
   return verdict(o, t);
@@ -351,8 +342,8 @@ int report(const Options& o, const Tally& t, const LoggedRun& run) {
 
 int run(const Options& o) {
   ikinqp::config::Scenario sc = load(o);
-  // No time cap here: the live run's caps are in the log (STATUS.time_capped); a replay on a busy
-  // machine must not cut a solve the live daemon finished.
+  // No time cap of its own: the live run's are in the log (STATUS.time_cap_*) and are given
+  // back; a replay on a busy machine must not cut a solve the live daemon finished.
   sc.controller.qp_max_time = ikinqp::kNoSolveTimeCap;
   const LoggedRun logged = read_log(o.log, sc.lcm);
   if (logged.statuses.empty()) throw Failure(o.log + ": no STATUS in the log");
@@ -386,7 +377,7 @@ int run(const Options& o) {
     states.feed(*d, m.state_seq, m.state_hash, m.cycle);
     waypoints.feed(*d, m.waypoint_seq, m.waypoint_hash, m.cycle);
     obstacles.feed(*d, m.obstacle_seq, m.obstacle_hash, m.cycle);
-    clock = {m.state_age, m.utime};
+    clock_readings(m, o.sets.empty(), clock);
     d->read();
     replay_one(*d, s, logged, sc.lcm, out.get(), t);
   }
