@@ -21,7 +21,8 @@ try:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 except ImportError as e:
-    print(f"report_plots.py: {e}", file=sys.stderr)
+    print(f"report_plots.py: {sys.executable} lacks numpy or matplotlib ({e}): "
+          "ikinqp-report tries the next python3", file=sys.stderr)
     sys.exit(3)
 
 V_MAX = 1.39  # paper's reference velocity amplitude [rad/s]

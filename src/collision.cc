@@ -43,6 +43,7 @@ const char* obstacle_status_name(ObstacleStatus status) noexcept {
 
 CollisionWorld::CollisionWorld(CollisionWorldConfig config)
     : cell_(config.grid_cell),
+      inv_cell_(1.0 / config.grid_cell),
       grid_radius_(config.grid_obstacle_radius),
       set_capacity_(config.obstacle_set_capacity),
       d_infl_(config.influence_distance),
@@ -180,7 +181,7 @@ CollisionWorld::CollisionWorld(CollisionWorldConfig config)
       entries += per_axis * per_axis * per_axis;
     }
     std::size_t buckets = 64;
-    while (buckets < 2 * entries) buckets *= 2;
+    while (buckets < 8 * entries) buckets *= 2;  // few far cells share a bucket with a link's
     grid_head_.assign(buckets, -1);
     grid_stamp_.assign(buckets, 0);
     grid_next_.assign(entries, -1);
@@ -571,8 +572,8 @@ void CollisionWorld::build_grid() noexcept {
   for (int m = 0; m < static_cast<int>(movers_.size()); ++m) {
     const Mover& mv = movers_[static_cast<std::size_t>(m)];
     const Eigen::Vector3d widen = Eigen::Vector3d::Constant(mv.radius + grid_margin_);
-    const Eigen::Vector3d lo = (mv.p0.cwiseMin(mv.p0 + mv.axis) - widen) / cell_;
-    const Eigen::Vector3d hi = (mv.p0.cwiseMax(mv.p0 + mv.axis) + widen) / cell_;
+    const Eigen::Vector3d lo = (mv.p0.cwiseMin(mv.p0 + mv.axis) - widen) * inv_cell_;
+    const Eigen::Vector3d hi = (mv.p0.cwiseMax(mv.p0 + mv.axis) + widen) * inv_cell_;
     const std::int64_t x0 = floor_int(lo.x()), y0 = floor_int(lo.y()), z0 = floor_int(lo.z());
     const std::int64_t x1 = floor_int(hi.x()), y1 = floor_int(hi.y()), z1 = floor_int(hi.z());
     for (std::int64_t x = x0; x <= x1; ++x) {
@@ -598,7 +599,7 @@ void CollisionWorld::build_grid() noexcept {
 
 // The links in the obstacle's cell: each link is there once if the obstacle can be within d_infl.
 void CollisionWorld::query_grid(int object, const Eigen::Vector3d& centre, double radius) noexcept {
-  const Eigen::Vector3d c = centre / cell_;
+  const Eigen::Vector3d c = centre * inv_cell_;
   const std::uint64_t key = cell_key(floor_int(c.x()), floor_int(c.y()), floor_int(c.z()));
   const std::size_t b = cell_hash(key) & (grid_head_.size() - 1);
   if (grid_stamp_[b] != grid_epoch_) return;
