@@ -60,7 +60,7 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
   }
   const std::string url = config::lcm_url(scenario_, options_.lcm_url);
   try {
-    io_ = std::make_unique<LcmIo>(url, scenario_.lcm, protocol::arm_infos(scenario_));
+    io_ = std::make_unique<LcmIo>(url, scenario_);
   } catch (const std::exception& e) {
     throw SetupError(where + ": " + e.what());
   }
@@ -225,7 +225,31 @@ void Daemon::read() noexcept {
   // forget them.
   if (started_) read_waypoints();
   ObstacleInput o;
-  while (io_->pop_obstacle(o)) apply_obstacle(o);
+  while (io_->pop_obstacle(o)) {
+    if (o.action == protocol::ObstacleAction::kSet) {
+      apply_set(o, io_->popped_set());
+      io_->release_set();
+    } else {
+      apply_obstacle(o);
+    }
+  }
+}
+
+void Daemon::apply_set(const ObstacleInput& o, std::span<Shape> shapes) noexcept {
+  // Moved on from the time it holds at to the newest STATE, as the sim does (in place: the
+  // buffer is released after this).
+  const Eigen::Vector3d lead = config::obstacle_lead(o.utime, state_.utime) * o.velocity;
+  for (Shape& s : shapes) s.pose.translation() += lead;
+  const ObstacleStatus result =
+      controller_->collision_world().set_obstacle_set(o.id, shapes, o.velocity);
+  if (result != ObstacleStatus::kOk) {
+    Rejection why;
+    protocol::refuse(why,
+                     result == ObstacleStatus::kBadSet ? protocol::Refusal::kUnknownId
+                                                       : protocol::Refusal::kBadSize,
+                     "OBSTACLE SET %d: %s", o.id, obstacle_status_name(result));
+    reject(why);
+  }
 }
 
 Daemon::ObstacleId* Daemon::find_obstacle(int sender) noexcept {
@@ -270,6 +294,9 @@ void Daemon::apply_obstacle(const ObstacleInput& o) noexcept {
     for (ObstacleId& e : obstacle_ids_) {
       if (e.sender >= 0) world.remove_obstacle(e.world);
       e = ObstacleId{};
+    }
+    for (int set = 0; set < world.num_obstacle_sets(); ++set) {
+      world.set_obstacle_set(set, {}, Eigen::Vector3d::Zero());
     }
     return;
   }

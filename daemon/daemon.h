@@ -11,6 +11,7 @@
 #include <ikinqp/command_t.hpp>
 #include <ikinqp/status_t.hpp>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "ikinqp/controller.h"
@@ -72,6 +73,7 @@ class Daemon {
   void read_rejections() noexcept;
   void read_waypoints() noexcept;
   void apply_obstacle(const ObstacleInput& o) noexcept;
+  void apply_set(const ObstacleInput& o, std::span<Shape> shapes) noexcept;  // shapes: world [m]
   void add_obstacle(const ObstacleInput& o, ObstacleId* known) noexcept;
   ObstacleId* find_obstacle(int sender) noexcept;
   void measure() noexcept;  // q_measured_ from state_

@@ -2,6 +2,7 @@
 
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <stdexcept>
@@ -20,8 +21,12 @@ void InputTag::add(const void* data, int size) noexcept {
   for (int i = 0; i < size; ++i) hash = (hash ^ p[i]) * 1099511628211ULL;
 }
 
-LcmIo::LcmIo(const std::string& url, const config::LcmConfig& channels, std::vector<ArmInfo> arms)
-    : channels_(channels), lcm_(url), decoder_(std::move(arms)) {
+LcmIo::LcmIo(const std::string& url, const config::Scenario& scenario)
+    : sets_(kSetBuffers,
+            static_cast<std::size_t>(std::max(0, scenario.controller.obstacle_set_capacity))),
+      channels_(scenario.lcm),
+      lcm_(url),
+      decoder_(scenario) {
   if (!lcm_.good()) throw std::runtime_error("cannot start LCM on '" + url + "'");
   lcm_.subscribeFunction(channels_.state_channel, &LcmIo::on_state, this);
   lcm_.subscribeFunction(channels_.waypoint_channel, &LcmIo::on_waypoint, this);
@@ -100,14 +105,44 @@ void LcmIo::on_packet(Channel channel, const void* data, int size) noexcept {
     case Channel::kObstacle: {
       Tagged<ObstacleInput> o{{}, tag};
       if (!decoder_.decode_obstacle(data, size, o.value, why)) break;
+      const bool set = o.value.action == protocol::ObstacleAction::kSet;
+      if (set) {
+        o.set_buffer = sets_.next();
+        if (o.set_buffer < 0) {
+          refuse(why, Refusal::kFull, "OBSTACLE SET %d: %zu sets already queued", o.value.id,
+                 kSetBuffers);
+          break;
+        }
+        const std::span<const Shape> shapes = decoder_.set_shapes(o.value.set_size);
+        std::copy(shapes.begin(), shapes.end(), sets_.at(o.set_buffer).begin());
+      }
       if (!obstacles_.push(o)) {
         refuse(why, Refusal::kFull, "OBSTACLE %d: queue full", o.value.id);
         break;
       }
+      if (set) sets_.commit();
       return;
     }
   }
   reject(why);
+}
+
+bool LcmIo::pop_obstacle(ObstacleInput& out) noexcept {
+  if (!obstacles_.pop(popped_obstacle_)) return false;
+  out = popped_obstacle_.value;
+  popped_[static_cast<int>(Channel::kObstacle)] = popped_obstacle_.tag;
+  return true;
+}
+
+std::span<Shape> LcmIo::popped_set() noexcept {
+  if (popped_obstacle_.set_buffer < 0) return {};
+  return {sets_.at(popped_obstacle_.set_buffer).data(),
+          static_cast<std::size_t>(popped_obstacle_.value.set_size)};
+}
+
+void LcmIo::release_set() noexcept {
+  if (popped_obstacle_.set_buffer >= 0) sets_.release(popped_obstacle_.set_buffer);
+  popped_obstacle_.set_buffer = -1;
 }
 
 bool LcmIo::wait_state(double timeout_s) noexcept {

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <lcm/lcm-cpp.hpp>
 #include <semaphore>
+#include <span>
 #include <string>
 #include <thread>
 #include <vector>
@@ -26,6 +27,9 @@ using protocol::Rejection;
 using protocol::StateInput;
 using protocol::WaypointInput;
 
+// SETs waiting in the obstacle ring with their primitives (each buffer holds a whole set).
+inline constexpr std::size_t kSetBuffers = 8;
+
 // Where an input stands in its channel's stream as received: packets counted from 1 (refused ones
 // too) and a chained FNV-1a hash of their bytes. STATUS records it, so a replay finds the inputs
 // of each cycle in a log, and knows when the log lacks one.
@@ -40,8 +44,9 @@ class LcmIo {
  public:
   enum class Channel { kState, kWaypoint, kObstacle };
 
-  // Throws std::runtime_error naming the URL when LCM cannot start.
-  LcmIo(const std::string& url, const config::LcmConfig& channels, std::vector<ArmInfo> arms);
+  // Throws std::runtime_error naming the URL when LCM cannot start, config::ConfigError or
+  // std::invalid_argument when the scenario's arms or obstacle sets do not fit the protocol.
+  LcmIo(const std::string& url, const config::Scenario& scenario);
   ~LcmIo();
   LcmIo(const LcmIo&) = delete;
   LcmIo& operator=(const LcmIo&) = delete;
@@ -57,9 +62,10 @@ class LcmIo {
   bool pop_waypoint(WaypointInput& out) noexcept {
     return pop(waypoints_, Channel::kWaypoint, out);
   }
-  bool pop_obstacle(ObstacleInput& out) noexcept {
-    return pop(obstacles_, Channel::kObstacle, out);
-  }
+  // A SET's primitives are in popped_set() until release_set().
+  bool pop_obstacle(ObstacleInput& out) noexcept;
+  std::span<Shape> popped_set() noexcept;  // world frame [m]; out.set_size of them
+  void release_set() noexcept;
   // The tag of the last input popped from a channel's ring.
   const InputTag& popped(Channel c) const noexcept { return popped_[static_cast<int>(c)]; }
   bool pop_rejection(Rejection& out) noexcept { return rejections_.pop(out); }
@@ -82,6 +88,7 @@ class LcmIo {
   struct Tagged {
     T value;
     InputTag tag;
+    std::int64_t set_buffer = -1;  // OBSTACLE SET: its primitives in sets_
   };
   template <typename Ring, typename T>
   bool pop(Ring& ring, Channel c, T& out) noexcept {
@@ -103,6 +110,8 @@ class LcmIo {
   SpscRing<Tagged<WaypointInput>, 256> waypoints_;
   SpscRing<Tagged<ObstacleInput>, 256> obstacles_;
   SpscRing<Rejection, 64> rejections_;
+  SpscBuffers<Shape> sets_;  // primitives of the SETs in obstacles_
+  Tagged<ObstacleInput> popped_obstacle_;
   config::LcmConfig channels_;
   lcm::LCM lcm_;
   protocol::Decoder decoder_;  // receive thread only

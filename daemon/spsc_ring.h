@@ -6,7 +6,9 @@
 #include <array>
 #include <atomic>
 #include <cstddef>
+#include <cstdint>
 #include <type_traits>
+#include <vector>
 
 namespace ikinqp::daemon {
 
@@ -48,6 +50,35 @@ class SpscRing {
   // Separate cache lines: the two sides write different indices.
   alignas(64) std::atomic<std::size_t> head_{0};
   alignas(64) std::atomic<std::size_t> tail_{0};
+};
+
+// Payloads too large for a ring value (the primitives of an obstacle set): `count` buffers of
+// `size` values, allocated at set-up. The producer fills next() and passes its index along with
+// the ring value it pushes (commit() once that push succeeded); the consumer reads at(index) and
+// release()s it (and every earlier one) when done.
+template <typename T>
+class SpscBuffers {
+ public:
+  SpscBuffers(std::size_t count, std::size_t size) : buffers_(count, std::vector<T>(size)) {}
+
+  // Producer side: the index of the buffer to fill, -1 when every one is in use.
+  std::int64_t next() const noexcept {
+    const auto in_use = static_cast<std::size_t>(head_ - tail_.load(std::memory_order_acquire));
+    return in_use < buffers_.size() ? head_ : -1;
+  }
+  void commit() noexcept { ++head_; }
+
+  // Either side, for an index from next() not yet released.
+  std::vector<T>& at(std::int64_t index) noexcept {
+    return buffers_[static_cast<std::size_t>(index) % buffers_.size()];
+  }
+  // Consumer side.
+  void release(std::int64_t index) noexcept { tail_.store(index + 1, std::memory_order_release); }
+
+ private:
+  std::vector<std::vector<T>> buffers_;
+  std::int64_t head_ = 0;  // producer only
+  alignas(64) std::atomic<std::int64_t> tail_{0};
 };
 
 }  // namespace ikinqp::daemon

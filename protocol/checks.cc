@@ -1,5 +1,8 @@
 // The rules of rules.h applied to decoded messages (Decoder::check_*).
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 
 #include "ikinqp_protocol/decoder.h"
 #include "ikinqp_protocol/rules.h"
@@ -75,67 +78,154 @@ bool check_reference(const ikinqp::arm_command_t& a, const ArmInfo& info, Reject
   return true;
 }
 
-// Sizes an ADD uses: sphere r; capsule r, half length (>= 0: 0 is a sphere); cylinder r, half
+// What a refusal names: "OBSTACLE 3", or "OBSTACLE SET 0 primitive 12" (formatted on refusal
+// only, so a set's checks cost no formatting).
+struct Subject {
+  int id = 0;
+  int element = -1;  // primitive of a SET; -1: a single obstacle
+};
+std::array<char, 64> name_of(const Subject& s) noexcept {
+  std::array<char, 64> out{};
+  if (s.element < 0) {
+    std::snprintf(out.data(), out.size(), "OBSTACLE %d", s.id);
+  } else {
+    std::snprintf(out.data(), out.size(), "OBSTACLE SET %d primitive %d", s.id, s.element);
+  }
+  return out;
+}
+
+// Sizes a shape uses: sphere r; capsule r, half length (>= 0: 0 is a sphere); cylinder r, half
 // length; box half extents. Each finite, within (0, kMaxObstacleSize].
-bool check_sizes(const ikinqp::obstacle_t& m, ShapeType type, Rejection& why) noexcept {
+bool check_sizes(const double size[3], ShapeType type, const Subject& who,
+                 Rejection& why) noexcept {
   const int used = type == ShapeType::kSphere ? 1 : type == ShapeType::kBox ? 3 : 2;
   for (int i = 0; i < used; ++i) {
-    const double s = m.size[i];
+    const double s = size[i];
     const bool zero_ok = type == ShapeType::kCapsule && i == 1;
     if (!std::isfinite(s)) {
-      refuse(why, Refusal::kNonFinite, "OBSTACLE %d: size[%d] not finite", m.id, i);
+      refuse(why, Refusal::kNonFinite, "%s: size[%d] not finite", name_of(who).data(), i);
       return false;
     }
     if (s < 0.0 || (s == 0.0 && !zero_ok)) {
-      refuse(why, Refusal::kBadSize, "OBSTACLE %d: size[%d] = %g m, expected > 0", m.id, i, s);
+      refuse(why, Refusal::kBadSize, "%s: size[%d] = %g m, expected > 0", name_of(who).data(), i,
+             s);
       return false;
     }
     if (s > kMaxObstacleSize) {
-      refuse(why, Refusal::kOutOfRange, "OBSTACLE %d: size[%d] = %g m, at most %g", m.id, i, s,
-             kMaxObstacleSize);
+      refuse(why, Refusal::kOutOfRange, "%s: size[%d] = %g m, at most %g", name_of(who).data(), i,
+             s, kMaxObstacleSize);
       return false;
     }
   }
   return true;
 }
 
-Shape obstacle_shape_of(const ikinqp::obstacle_t& m, ShapeType type) noexcept {
-  const Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+// A shape of a checked type and size, placed at `pose` (identity: in its own frame).
+Shape obstacle_shape_of(const double size[3], ShapeType type,
+                        const Eigen::Isometry3d& pose) noexcept {
+  Shape out;
   switch (type) {
     case ShapeType::kSphere:
-      return Shape::sphere(Eigen::Vector3d::Zero(), m.size[0]);
+      out = Shape::sphere(Eigen::Vector3d::Zero(), size[0]);
+      break;
     case ShapeType::kCapsule:
-      return Shape::capsule(Eigen::Vector3d(0, 0, -m.size[1]), Eigen::Vector3d(0, 0, m.size[1]),
-                            m.size[0]);
+      out =
+          Shape::capsule(Eigen::Vector3d(0, 0, -size[1]), Eigen::Vector3d(0, 0, size[1]), size[0]);
+      break;
     case ShapeType::kBox:
-      return Shape::box(origin, Eigen::Vector3d(m.size[0], m.size[1], m.size[2]));
+      out = Shape::box(Eigen::Isometry3d::Identity(), Eigen::Vector3d(size[0], size[1], size[2]));
+      break;
     default:
-      return Shape::cylinder(origin, m.size[0], m.size[1]);
+      out = Shape::cylinder(Eigen::Isometry3d::Identity(), size[0], size[1]);
   }
+  out.pose = pose * out.pose;
+  return out;
 }
 
-// ADD and MOVE: a pose within the workspace, a speed within bounds.
-bool check_motion(const ikinqp::obstacle_t& m, ObstacleInput& out, Rejection& why) noexcept {
-  if (!finite(m.position, 3) || !finite(m.orientation, 4) || !finite(m.velocity, 3)) {
-    refuse(why, Refusal::kNonFinite, "OBSTACLE %d: non-finite position, orientation or velocity",
-           m.id);
+// The shape code and its sizes.
+bool check_shape(std::int8_t code, const double size[3], const Subject& who, ShapeType& type,
+                 Rejection& why) noexcept {
+  if (!obstacle_shape(code, type)) {
+    refuse(why, Refusal::kUnknownEnum, "%s: unknown shape %d", name_of(who).data(), code);
     return false;
   }
-  if (norm3(m.position) > kWorkspaceRadius || norm3(m.velocity) > kMaxObstacleSpeed) {
-    refuse(why, Refusal::kOutOfRange,
-           "OBSTACLE %d: |position| %g m (at most %g), speed %g m/s "
-           "(at most %g)",
-           m.id, norm3(m.position), kWorkspaceRadius, norm3(m.velocity), kMaxObstacleSpeed);
+  return check_sizes(size, type, who, why);
+}
+
+// A pose within the workspace, a unit quaternion (normalised into `out`).
+bool check_pose(const double position[3], const double orientation[4], const Subject& who,
+                Eigen::Isometry3d& out, Rejection& why) noexcept {
+  if (!finite(position, 3) || !finite(orientation, 4)) {
+    refuse(why, Refusal::kNonFinite, "%s: non-finite position or orientation", name_of(who).data());
+    return false;
+  }
+  if (norm3(position) > kWorkspaceRadius) {
+    refuse(why, Refusal::kOutOfRange, "%s: |position| %g m, at most %g", name_of(who).data(),
+           norm3(position), kWorkspaceRadius);
     return false;
   }
   Eigen::Quaterniond q;
-  if (!unit_quaternion(m.orientation, q)) {
-    refuse(why, Refusal::kNonUnitQuaternion, "OBSTACLE %d: orientation is not a unit quaternion",
-           m.id);
+  if (!unit_quaternion(orientation, q)) {
+    refuse(why, Refusal::kNonUnitQuaternion, "%s: orientation is not a unit quaternion",
+           name_of(who).data());
     return false;
   }
-  out.pose = Eigen::Translation3d(m.position[0], m.position[1], m.position[2]) * q;
-  out.velocity = Eigen::Vector3d(m.velocity[0], m.velocity[1], m.velocity[2]);
+  out = Eigen::Translation3d(position[0], position[1], position[2]) * q;
+  return true;
+}
+
+// A speed within bounds.
+bool check_velocity(const double velocity[3], const Subject& who, Eigen::Vector3d& out,
+                    Rejection& why) noexcept {
+  if (!finite(velocity, 3)) {
+    refuse(why, Refusal::kNonFinite, "%s: non-finite velocity", name_of(who).data());
+    return false;
+  }
+  if (norm3(velocity) > kMaxObstacleSpeed) {
+    refuse(why, Refusal::kOutOfRange, "%s: speed %g m/s, at most %g", name_of(who).data(),
+           norm3(velocity), kMaxObstacleSpeed);
+    return false;
+  }
+  out = Eigen::Vector3d(velocity[0], velocity[1], velocity[2]);
+  return true;
+}
+
+// SET: the set index, the count (the scan checked the array lengths against it), and every
+// primitive by the single obstacles' rules, into `shapes` (world frame). Writes only `shapes`
+// before it accepts, so a refused set leaves the receiver's sets as they were.
+bool check_set(const ikinqp::obstacle_t& m, int sets, std::span<Shape> shapes, ObstacleInput& out,
+               Rejection& why) noexcept {
+  if (m.id >= sets) {
+    refuse(why, Refusal::kUnknownId, "OBSTACLE SET %d: the scenario has %d obstacle sets", m.id,
+           sets);
+    return false;
+  }
+  // The counts, not the vectors' sizes: lcm-gen leaves an array as it was when its count is 0.
+  // The scan checked them on the wire; a message built in memory (a tool's) is checked here.
+  const auto n = static_cast<std::size_t>(std::max(0, m.num_primitives));
+  const auto holds = [](const auto& v, std::int32_t count, std::size_t want) {
+    return count >= 0 && static_cast<std::size_t>(count) == want && v.size() >= want;
+  };
+  if (n > shapes.size() || !holds(m.shapes, m.num_primitives, n) ||
+      !holds(m.positions, m.num_position_values, 3 * n) ||
+      !holds(m.orientations, m.num_orientation_values, 4 * n) ||
+      !holds(m.sizes, m.num_size_values, 3 * n)) {
+    refuse(why, Refusal::kTooLarge, "OBSTACLE SET %d: %d primitives, at most %zu", m.id,
+           m.num_primitives, shapes.size());
+    return false;
+  }
+  if (!check_velocity(m.velocity, Subject{m.id, 0}, out.velocity, why)) return false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Subject who{m.id, static_cast<int>(i)};
+    ShapeType type = ShapeType::kSphere;
+    Eigen::Isometry3d pose;
+    if (!check_shape(m.shapes[i], &m.sizes[3 * i], who, type, why) ||
+        !check_pose(&m.positions[3 * i], &m.orientations[4 * i], who, pose, why)) {
+      return false;
+    }
+    shapes[i] = obstacle_shape_of(&m.sizes[3 * i], type, pose);
+  }
+  out.set_size = static_cast<int>(n);
   return true;
 }
 
@@ -236,8 +326,8 @@ bool Decoder::check_waypoint(const ikinqp::waypoint_t& msg, WaypointInput& out,
   return true;
 }
 
-bool Decoder::check_obstacle(const ikinqp::obstacle_t& msg, ObstacleInput& out,
-                             Rejection& why) const noexcept {
+bool Decoder::check_obstacle(const ikinqp::obstacle_t& msg, ObstacleInput& out, Rejection& why,
+                             std::span<Shape> set_shapes) const noexcept {
   out = ObstacleInput{};
   if (!obstacle_action(msg.action, out.action)) {
     refuse(why, Refusal::kUnknownEnum, "OBSTACLE %d: unknown action %d", msg.id, msg.action);
@@ -249,17 +339,23 @@ bool Decoder::check_obstacle(const ikinqp::obstacle_t& msg, ObstacleInput& out,
   }
   out.utime = msg.utime;
   out.id = msg.id;
+  if (out.action == ObstacleAction::kSet) return check_set(msg, sets_, set_shapes, out, why);
+  if (msg.num_primitives != 0) {
+    refuse(why, Refusal::kTooLarge, "OBSTACLE %d: %d primitives with an action other than SET",
+           msg.id, msg.num_primitives);
+    return false;
+  }
+  const Subject who{msg.id};
   if (out.action == ObstacleAction::kAdd) {
     ShapeType type = ShapeType::kSphere;
-    if (!obstacle_shape(msg.shape, type)) {
-      refuse(why, Refusal::kUnknownEnum, "OBSTACLE %d: unknown shape %d", msg.id, msg.shape);
-      return false;
-    }
-    if (!check_sizes(msg, type, why)) return false;
-    out.shape = obstacle_shape_of(msg, type);
+    if (!check_shape(msg.shape, msg.size, who, type, why)) return false;
+    out.shape = obstacle_shape_of(msg.size, type, Eigen::Isometry3d::Identity());
   }
   if (out.action == ObstacleAction::kAdd || out.action == ObstacleAction::kMove) {
-    if (!check_motion(msg, out, why)) return false;
+    if (!check_pose(msg.position, msg.orientation, who, out.pose, why) ||
+        !check_velocity(msg.velocity, who, out.velocity, why)) {
+      return false;
+    }
   }
   if (out.action == ObstacleAction::kAttach) {
     out.arm = arm_index(msg.arm);

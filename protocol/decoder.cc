@@ -46,7 +46,23 @@ std::vector<ArmInfo> arm_infos(const config::Scenario& scenario) {
   return out;
 }
 
-Decoder::Decoder(std::vector<ArmInfo> arms) : arms_(std::move(arms)) {
+Decoder::Decoder(std::vector<ArmInfo> arms, int obstacle_sets, int obstacle_set_capacity)
+    : arms_(std::move(arms)), sets_(obstacle_sets) {
+  if (obstacle_sets < 0 || obstacle_sets > kMaxObstacleSets || obstacle_set_capacity < 0 ||
+      obstacle_set_capacity > kMaxObstacleSetSize) {
+    throw std::invalid_argument(std::to_string(obstacle_sets) + " obstacle sets of " +
+                                std::to_string(obstacle_set_capacity) + " primitives; at most " +
+                                std::to_string(kMaxObstacleSets) + " of " +
+                                std::to_string(kMaxObstacleSetSize));
+  }
+  // A set decodes into buffers of its largest size, reserved here: no decode allocates.
+  const auto n = static_cast<std::size_t>(obstacle_set_capacity);
+  limits_.max_set_size = obstacle_set_capacity;
+  set_shapes_.resize(n);
+  obstacle_.shapes.reserve(n);
+  obstacle_.positions.reserve(3 * n);
+  obstacle_.orientations.reserve(4 * n);
+  obstacle_.sizes.reserve(3 * n);
   if (arms_.size() > static_cast<std::size_t>(kMaxArms)) {
     throw std::invalid_argument("at most " + std::to_string(kMaxArms) + " arms, got " +
                                 std::to_string(arms_.size()));
@@ -62,6 +78,10 @@ Decoder::Decoder(std::vector<ArmInfo> arms) : arms_(std::move(arms)) {
     limits_.max_dof = std::max(limits_.max_dof, a.dof);
   }
 }
+
+Decoder::Decoder(const config::Scenario& scenario)
+    : Decoder(arm_infos(scenario), scenario.controller.obstacle_sets,
+              scenario.controller.obstacle_set_capacity) {}
 
 int Decoder::arm_index(std::string_view name) const noexcept {
   for (std::size_t i = 0; i < arms_.size(); ++i) {
@@ -90,7 +110,8 @@ bool Decoder::decode_waypoint(const void* data, int size, WaypointInput& out,
 bool Decoder::decode_obstacle(const void* data, int size, ObstacleInput& out,
                               Rejection& why) noexcept {
   return scan_obstacle(data, size, limits_, why) &&
-         lcm_decode(obstacle_, data, size, "OBSTACLE", why) && check_obstacle(obstacle_, out, why);
+         lcm_decode(obstacle_, data, size, "OBSTACLE", why) &&
+         check_obstacle(obstacle_, out, why, set_shapes_);
 }
 
 template <typename ArmMessage>

@@ -43,6 +43,15 @@ class Cursor {
     }
     return v;
   }
+  // An int32 count that must equal `expected` (a second count of the same array of primitives).
+  void count_exact(int expected, const char* field) noexcept {
+    const std::int32_t v = int32();
+    if (ok_ && v != expected) {
+      refuse(why_, Refusal::kUndecodable, "%s: %s = %d, expected %d (per num_primitives)", what_,
+             field, v, expected);
+      ok_ = false;
+    }
+  }
   // LCM string: int32 length (NUL included, so at least 1), the bytes, a NUL last. A length below
   // 1 is no LCM string at all (malformed), one above max_name + 1 a name too large.
   void string(int max_name, const char* field) noexcept {
@@ -146,6 +155,14 @@ bool scan_obstacle(const void* data, int size, const WireLimits& l, Rejection& w
   c.skip(kWord + 4 + 1 + 1 + 13 * kWord);  // utime, id, action, shape, position .. size
   c.string(l.max_name, "arm");
   c.string(l.max_name, "link");
+  const int n = c.count(0, l.max_set_size, "num_primitives");
+  c.skip(n);  // shapes
+  c.count_exact(3 * n, "num_position_values");
+  c.skip(3 * kWord * n);
+  c.count_exact(4 * n, "num_orientation_values");
+  c.skip(4 * kWord * n);
+  c.count_exact(3 * n, "num_size_values");
+  c.skip(3 * kWord * n);
   return c.ok();
 }
 

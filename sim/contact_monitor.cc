@@ -1,5 +1,7 @@
 #include "contact_monitor.h"
 
+#include "mjcf_builder.h"
+
 namespace ikinqp::sim {
 
 ContactMonitor::ContactMonitor(const mjModel& m, const std::vector<std::string>& arms)
@@ -12,6 +14,8 @@ ContactMonitor::ContactMonitor(const mjModel& m, const std::vector<std::string>&
       continue;
     }
     const std::string body_name = mj_id2name(&m, mjOBJ_BODY, body);
+    // A set primitive keeps its slot's name, the daemon's name of it: "obstacle_set/<s>#<e>".
+    if (body_name.rfind(kObstacleSetPrefix, 0) == 0) label_[g] = body_name;
     for (const std::string& arm : arms) {
       if (body_name.rfind(arm + "/", 0) == 0) {
         label_[g] = body_name;  // "<arm>/<link>": several geoms of a link share it

@@ -27,7 +27,7 @@ LcmBridge::LcmBridge(Simulator& sim, const config::LcmConfig& channels, const st
     : sim_(sim),
       channels_(channels),
       lcm_(url),
-      decoder_(protocol::arm_infos(sim.scenario())),
+      decoder_(sim.scenario()),
       sender_(new_sender_id()) {
   if (!lcm_.good()) throw SetupError("LCM: cannot start provider '" + url + "'");
   lcm_.subscribeFunction(channels_.command_channel, &LcmBridge::on_command, this);
@@ -71,6 +71,16 @@ void LcmBridge::reject(const std::string& channel, const protocol::Rejection& wh
   }
 }
 
+void LcmBridge::log_set_size(int set) {
+  // One line when a set's size changes, not one per frame: the mirror is visible in the log.
+  const int n = sim_.obstacles().set_size(set);
+  const auto s = static_cast<std::size_t>(set);
+  if (set_sizes_.size() <= s) set_sizes_.resize(s + 1, 0);
+  if (set_sizes_[s] == n) return;
+  set_sizes_[s] = n;
+  std::fprintf(stderr, "ikinqp-sim: obstacle set %d: %d primitives mirrored\n", set, n);
+}
+
 void LcmBridge::refuse_command(const std::string& why) {
   protocol::Rejection r;
   protocol::refuse(r, protocol::Refusal::kOutOfRange, "COMMAND: %.140s", why.c_str());
@@ -107,9 +117,12 @@ void LcmBridge::on_obstacle_packet(const void* data, int size) noexcept {
     return reject(channels_.obstacle_channel, why);
   }
   try {
-    const std::string refused =
-        apply_obstacle(in, decoder_.arms(), sim_.obstacles(), sim_.state().time);
-    if (refused.empty()) return;
+    const std::string refused = apply_obstacle(in, decoder_.arms(), sim_.obstacles(),
+                                               sim_.state().time, decoder_.set_shapes(in.set_size));
+    if (refused.empty()) {
+      if (in.action == protocol::ObstacleAction::kSet) log_set_size(in.id);
+      return;
+    }
     const protocol::Refusal code =
         refused.find("full") != std::string::npos      ? protocol::Refusal::kFull
         : refused.find("unknown") != std::string::npos ? protocol::Refusal::kUnknownId

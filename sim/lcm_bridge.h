@@ -7,6 +7,7 @@
 #include <lcm/lcm-cpp.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "ikinqp_common/scenario.h"
 #include "ikinqp_protocol/decoder.h"
@@ -46,6 +47,7 @@ class LcmBridge {
   static void on_command(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmBridge* self);
   static void on_obstacle(const lcm::ReceiveBuffer* rbuf, const std::string&, LcmBridge* self);
   void reject(const std::string& channel, const protocol::Rejection& why) noexcept;
+  void log_set_size(int set);
 
   Simulator& sim_;
   config::LcmConfig channels_;
@@ -56,6 +58,7 @@ class LcmBridge {
   std::int64_t rejected_ = 0;
   protocol::RefusalCounts refusals_{};
   std::string last_rejection_;
+  std::vector<int> set_sizes_;  // by set: the size last logged
 };
 
 }  // namespace ikinqp::sim

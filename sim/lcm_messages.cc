@@ -63,35 +63,22 @@ Command to_command(const protocol::CommandInput& in, const std::vector<ArmLayout
 namespace {
 
 ObstacleSpec to_spec(const protocol::ObstacleInput& in, const Eigen::Isometry3d& pose) {
-  ObstacleSpec spec;
-  spec.type = in.shape.type;
-  switch (in.shape.type) {
-    case ShapeType::kSphere:
-      spec.size = Eigen::Vector3d(in.shape.radius, 0.0, 0.0);
-      break;
-    case ShapeType::kCapsule:
-    case ShapeType::kCylinder:
-      spec.size = Eigen::Vector3d(in.shape.radius, in.shape.half_length, 0.0);
-      break;
-    default:
-      spec.size = in.shape.half_extents;
-      break;
-  }
-  spec.position = pose.translation();
-  spec.orientation = Eigen::Quaterniond(pose.linear());
-  spec.velocity = in.velocity;
-  return spec;
+  Shape shape = in.shape;
+  shape.pose = pose * shape.pose;
+  return obstacle_spec(shape, in.velocity);
 }
 
 }  // namespace
 
 std::string apply_obstacle(const protocol::ObstacleInput& in,
                            const std::vector<protocol::ArmInfo>& arms, ObstaclePool& pool,
-                           double now) {
+                           double now, std::span<const Shape> set_shapes) {
   using A = protocol::ObstacleAction;
   // Moved on from the time it holds at to now, as the daemon does.
+  const Eigen::Vector3d lead =
+      config::obstacle_lead(in.utime, std::llround(now * 1e6)) * in.velocity;
   Eigen::Isometry3d pose = in.pose;
-  pose.translation() += config::obstacle_lead(in.utime, std::llround(now * 1e6)) * in.velocity;
+  pose.translation() += lead;
   switch (in.action) {
     case A::kAdd:
       return pool.add(in.id, to_spec(in, pose));
@@ -108,6 +95,11 @@ std::string apply_obstacle(const protocol::ObstacleInput& in,
     case A::kClear:
       pool.clear();
       return {};
+    case A::kSet: {
+      std::vector<Shape> shapes(set_shapes.begin(), set_shapes.end());
+      for (Shape& shape : shapes) shape.pose.translation() += lead;
+      return pool.set(in.id, shapes, in.velocity);
+    }
   }
   return "unknown action";
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <ikinqp/state_t.hpp>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -24,9 +25,10 @@ Command to_command(const protocol::CommandInput& in, const std::vector<ArmLayout
 // Applies a checked OBSTACLE to the pool; returns why the pool refused it (full, unknown id,
 // attached), empty when applied. `arms` gives the link names of ATTACH. `now` is the sim time
 // [s]: an ADD/MOVE pose stamped a little earlier (utime) is moved on by its velocity to now
-// (ikinqp_common/obstacle_time.h), as the daemon does.
+// (ikinqp_common/obstacle_time.h), as the daemon does. `set_shapes`: a SET's primitives (world
+// frame, in.set_size of them; Decoder::set_shapes()).
 std::string apply_obstacle(const protocol::ObstacleInput& in,
                            const std::vector<protocol::ArmInfo>& arms, ObstaclePool& pool,
-                           double now = 0.0);
+                           double now = 0.0, std::span<const Shape> set_shapes = {});
 
 }  // namespace ikinqp::sim

@@ -13,12 +13,17 @@ struct MjcfOptions {
   // contacts. Off gives the controller's nominal model: arms only, nominal inertias, no contacts.
   bool plant = true;
   int obstacle_slots = 16;  // mocap bodies for runtime obstacles (plant only)
+  int obstacle_sets = 0;    // obstacle sets, each of obstacle_set_capacity mocap bodies
+  int obstacle_set_capacity = 0;
 };
 
 // Names inside the generated model. Arm bodies and joints are "<arm>/<urdf name>"; arm geoms
-// "<arm>/<link>/<index>"; environment geoms "world/<name>"; obstacle slots "obstacle_slot/<i>".
+// "<arm>/<link>/<index>"; environment geoms "world/<name>"; obstacle slots "obstacle_slot/<i>";
+// obstacle set slots "obstacle_set/<set>#<element>" (the daemon's name of a set primitive).
 std::string arm_item_name(const std::string& arm, const std::string& urdf_name);
 std::string obstacle_slot_name(int slot);
+std::string obstacle_set_slot_name(int set, int element);
+inline constexpr const char* kObstacleSetPrefix = "obstacle_set/";
 
 // Throws SetupError naming the arm and URDF element it cannot model.
 std::string build_mjcf(const config::Scenario& scenario, const MjcfOptions& options);

@@ -28,15 +28,29 @@ ObstaclePool::ObstaclePool(mjModel* m, mjData* d, std::vector<std::string> arms)
     const std::string name = obstacle_slot_name(i);
     const int body = mj_name2id(m_, mjOBJ_BODY, name.c_str());
     if (body < 0) break;
-    Slot s;
-    s.body = body;
-    s.mocap = m_->body_mocapid[body];
-    s.geom = mj_name2id(m_, mjOBJ_GEOM, name.c_str());
-    parked_.emplace_back(d_->mocap_pos[3 * std::ptrdiff_t{s.mocap}],
-                         d_->mocap_pos[3 * std::ptrdiff_t{s.mocap} + 1],
-                         d_->mocap_pos[3 * std::ptrdiff_t{s.mocap} + 2]);
-    slots_.push_back(s);
+    slots_.push_back(slot_of(body, mj_name2id(m_, mjOBJ_GEOM, name.c_str())));
   }
+  for (int set = 0;; ++set) {
+    std::vector<Slot> slots;
+    for (int e = 0;; ++e) {
+      const std::string name = obstacle_set_slot_name(set, e);
+      const int body = mj_name2id(m_, mjOBJ_BODY, name.c_str());
+      if (body < 0) break;
+      slots.push_back(slot_of(body, mj_name2id(m_, mjOBJ_GEOM, name.c_str())));
+    }
+    if (slots.empty()) break;
+    sets_.push_back(std::move(slots));
+  }
+}
+
+ObstaclePool::Slot ObstaclePool::slot_of(int body, int geom) const {
+  Slot s;
+  s.body = body;
+  s.mocap = m_->body_mocapid[body];
+  s.geom = geom;
+  const mjtNum* p = d_->mocap_pos + 3 * std::ptrdiff_t{s.mocap};
+  s.parked = Eigen::Vector3d(p[0], p[1], p[2]);
+  return s;
 }
 
 ObstaclePool::Slot* ObstaclePool::find(int id) {
@@ -107,68 +121,118 @@ void ObstaclePool::park(Slot& s) {
   m_->geom_contype[s.geom] = 0;
   m_->geom_conaffinity[s.geom] = 0;
   Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
-  p.translation() = parked_[&s - slots_.data()];
+  p.translation() = s.parked;
   set_pose(s, p);
 }
 
-std::string ObstaclePool::add(int id, const ObstacleSpec& spec) {
-  if (id < 0) return "negative obstacle id " + std::to_string(id);
+ObstacleSpec obstacle_spec(const Shape& shape, const Eigen::Vector3d& velocity) {
+  ObstacleSpec spec;
+  spec.type = shape.type;
+  switch (shape.type) {
+    case ShapeType::kSphere:
+      spec.size = Eigen::Vector3d(shape.radius, 0.0, 0.0);
+      break;
+    case ShapeType::kCapsule:
+    case ShapeType::kCylinder:
+      spec.size = Eigen::Vector3d(shape.radius, shape.half_length, 0.0);
+      break;
+    default:
+      spec.size = shape.half_extents;
+      break;
+  }
+  spec.position = shape.pose.translation();
+  spec.orientation = Eigen::Quaterniond(shape.pose.linear());
+  spec.velocity = velocity;
+  return spec;
+}
+
+std::string ObstaclePool::geom_of(const ObstacleSpec& spec, Geom& out) {
   if (!finite(spec.position) || !finite(spec.velocity)) return "non-finite position or velocity";
   if (!unit(spec.orientation)) return "orientation is not a unit quaternion";
   const Eigen::Vector3d& z = spec.size;
-  int type = mjGEOM_SPHERE;
-  double rbound = 0.0;
-  Eigen::Vector3d geom_size = Eigen::Vector3d::Zero();
   switch (spec.type) {
     case ShapeType::kSphere:
       if (!(z.x() > 0.0) || !std::isfinite(z.x())) return "sphere radius must be > 0";
-      type = mjGEOM_SPHERE;
-      geom_size = {z.x(), 0.0, 0.0};
-      rbound = z.x();
+      out = {mjGEOM_SPHERE, {z.x(), 0.0, 0.0}, z.x()};
       break;
     case ShapeType::kCapsule:
       // A capsule of zero length is a sphere (as in the daemon's distance code).
       if (!(z.x() > 0.0 && z.y() >= 0.0) || !std::isfinite(z.x()) || !std::isfinite(z.y())) {
         return "capsule radius must be > 0, half length >= 0";
       }
-      type = z.y() > 0.0 ? mjGEOM_CAPSULE : mjGEOM_SPHERE;
-      geom_size = {z.x(), z.y(), 0.0};
-      rbound = z.x() + z.y();
+      out = {z.y() > 0.0 ? mjGEOM_CAPSULE : mjGEOM_SPHERE, {z.x(), z.y(), 0.0}, z.x() + z.y()};
       break;
     case ShapeType::kCylinder:
       if (!(z.x() > 0.0 && z.y() > 0.0) || !std::isfinite(z.x()) || !std::isfinite(z.y())) {
         return "radius and half length must be > 0";
       }
-      type = mjGEOM_CYLINDER;
-      geom_size = {z.x(), z.y(), 0.0};
-      rbound = std::hypot(z.x(), z.y());
+      out = {mjGEOM_CYLINDER, {z.x(), z.y(), 0.0}, std::hypot(z.x(), z.y())};
       break;
     case ShapeType::kBox:
       if (!(z.minCoeff() > 0.0) || !z.allFinite()) return "box half extents must be > 0";
-      type = mjGEOM_BOX;
-      geom_size = z;
-      rbound = z.norm();
+      out = {mjGEOM_BOX, z, z.norm()};
       break;
     case ShapeType::kHalfSpace:
       return "a half-space cannot be a runtime obstacle";
   }
-  Slot* s = find(id);
-  if (s == nullptr) s = find(-1);
-  if (s == nullptr) return "obstacle pool full (" + std::to_string(capacity()) + " slots)";
-  s->id = id;
-  s->carrier = s->carrier_arm = -1;
-  s->velocity = spec.velocity;
-  mjtNum* size = m_->geom_size + 3 * std::ptrdiff_t{s->geom};
-  m_->geom_type[s->geom] = type;
-  for (int k = 0; k < 3; ++k) size[k] = geom_size[k];
-  m_->geom_rbound[s->geom] = rbound;
-  m_->geom_contype[s->geom] = collision_bits::kWorldType;
-  m_->geom_conaffinity[s->geom] = collision_bits::kWorldAffinity;
+  return {};
+}
+
+void ObstaclePool::take(Slot& s, int id, const Geom& g, const ObstacleSpec& spec) {
+  s.id = id;
+  s.carrier = s.carrier_arm = -1;
+  s.velocity = spec.velocity;
+  mjtNum* size = m_->geom_size + 3 * std::ptrdiff_t{s.geom};
+  m_->geom_type[s.geom] = g.type;
+  for (int k = 0; k < 3; ++k) size[k] = g.size[k];
+  m_->geom_rbound[s.geom] = g.rbound;
+  m_->geom_contype[s.geom] = collision_bits::kWorldType;
+  m_->geom_conaffinity[s.geom] = collision_bits::kWorldAffinity;
   Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
   p.translation() = spec.position;
   p.linear() = spec.orientation.normalized().toRotationMatrix();
-  set_pose(*s, p);
+  set_pose(s, p);
+}
+
+std::string ObstaclePool::add(int id, const ObstacleSpec& spec) {
+  if (id < 0) return "negative obstacle id " + std::to_string(id);
+  Geom g;
+  if (std::string why = geom_of(spec, g); !why.empty()) return why;
+  Slot* s = find(id);
+  if (s == nullptr) s = find(-1);
+  if (s == nullptr) return "obstacle pool full (" + std::to_string(capacity()) + " slots)";
+  take(*s, id, g, spec);
   return {};
+}
+
+std::string ObstaclePool::set(int set, std::span<const Shape> shapes,
+                              const Eigen::Vector3d& velocity) {
+  if (set < 0 || set >= num_sets()) return "unknown obstacle set " + std::to_string(set);
+  std::vector<Slot>& slots = sets_[static_cast<std::size_t>(set)];
+  if (shapes.size() > slots.size()) {
+    return "obstacle set " + std::to_string(set) + ": " + std::to_string(shapes.size()) +
+           " primitives, the pool holds " + std::to_string(slots.size());
+  }
+  // Every primitive checked before any slot changes: a refused set leaves the old one.
+  geoms_.resize(shapes.size());
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    const std::string why = geom_of(obstacle_spec(shapes[i], velocity), geoms_[i]);
+    if (!why.empty()) return "obstacle set primitive " + std::to_string(i) + ": " + why;
+  }
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    if (i < shapes.size()) {
+      take(slots[i], static_cast<int>(i), geoms_[i], obstacle_spec(shapes[i], velocity));
+    } else if (slots[i].id >= 0) {
+      park(slots[i]);
+    }
+  }
+  return {};
+}
+
+int ObstaclePool::set_size(int set) const {
+  int n = 0;
+  for (const Slot& s : sets_[static_cast<std::size_t>(set)]) n += s.id >= 0 ? 1 : 0;
+  return n;
 }
 
 std::string ObstaclePool::move(int id, const Eigen::Vector3d& position,
@@ -229,9 +293,22 @@ void ObstaclePool::clear() {
   for (Slot& s : slots_) {
     if (s.id >= 0) park(s);
   }
+  for (std::vector<Slot>& slots : sets_) {
+    for (Slot& s : slots) {
+      if (s.id >= 0) park(s);
+    }
+  }
 }
 
 void ObstaclePool::advance(double dt) {
+  for (std::vector<Slot>& slots : sets_) {
+    for (Slot& s : slots) {
+      if (s.id < 0 || s.velocity.isZero()) continue;
+      Eigen::Isometry3d p = pose(s);
+      p.translation() += s.velocity * dt;
+      set_pose(s, p);
+    }
+  }
   for (Slot& s : slots_) {
     if (s.id < 0) continue;
     if (s.carrier >= 0) {

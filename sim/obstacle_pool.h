@@ -1,9 +1,11 @@
 // Runtime obstacles mirrored from the OBSTACLE channel onto a fixed pool of mocap bodies, each
-// with one geom whose type and size are set when the slot is taken. Free slots are parked far
-// below the scene with collisions off.
+// with one geom whose type and size are set when the slot is taken; obstacle sets likewise, on
+// a pool of obstacle_sets x obstacle_set_capacity bodies. Free slots are parked far below the
+// scene with collisions off.
 #pragma once
 
 #include <Eigen/Geometry>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -21,10 +23,14 @@ struct ObstacleSpec {
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();               // world [m/s]
 };
 
+// The spec of a checked world-frame shape (a set primitive) moving with `velocity` [m/s].
+ObstacleSpec obstacle_spec(const Shape& shape, const Eigen::Vector3d& velocity);
+
 class ObstaclePool {
  public:
-  // Finds the slots named by obstacle_slot_name() in `m`; `arms` are the scenario's arm names,
-  // in order. `m` and `d` must outlive the pool (geom type and size are changed in m).
+  // Finds the slots named by obstacle_slot_name() and obstacle_set_slot_name() in `m`; `arms` are
+  // the scenario's arm names, in order. `m` and `d` must outlive the pool (geom type and size are
+  // changed in m).
   ObstaclePool(mjModel* m, mjData* d, std::vector<std::string> arms);
 
   // Each returns the reason it refused (unknown id, full pool, bad size...), empty when applied.
@@ -36,7 +42,12 @@ class ObstaclePool {
   // Fixes the obstacle to body "<arm>/<link>" at its current relative pose.
   std::string attach(int id, const std::string& arm, const std::string& link);
   std::string detach(int id);  // back to the world at its current pose, at rest
-  void clear();
+  void clear();                // every obstacle and every set
+  // Replaces obstacle set `set` with `shapes` (world frame; none empties it), all moving with
+  // `velocity` [m/s]; a refused set changes nothing.
+  std::string set(int set, std::span<const Shape> shapes, const Eigen::Vector3d& velocity);
+  int num_sets() const { return static_cast<int>(sets_.size()); }
+  int set_size(int set) const;  // primitives in use
 
   // Moves free obstacles by their velocity over dt [s] and attached ones with their link (at the
   // link pose of the last kinematics pass).
@@ -57,7 +68,17 @@ class ObstaclePool {
     int carrier = -1;      // body it is attached to, -1 when free
     int carrier_arm = -1;  // arm index of that body
     Eigen::Isometry3d relative = Eigen::Isometry3d::Identity();  // in the carrier frame
+    Eigen::Vector3d parked = Eigen::Vector3d::Zero();            // where it waits when free
   };
+  struct Geom {  // MuJoCo geom type, size and bounding radius
+    int type = mjGEOM_SPHERE;
+    Eigen::Vector3d size = Eigen::Vector3d::Zero();
+    double rbound = 0.0;
+  };
+
+  Slot slot_of(int body, int geom) const;
+  static std::string geom_of(const ObstacleSpec& spec, Geom& out);  // why not, or empty
+  void take(Slot& s, int id, const Geom& g, const ObstacleSpec& spec);
 
   Slot* find(int id);
   const Slot* find_geom(int geom) const;
@@ -70,7 +91,8 @@ class ObstaclePool {
   mjData* d_;
   std::vector<std::string> arms_;
   std::vector<Slot> slots_;
-  std::vector<Eigen::Vector3d> parked_;  // per slot
+  std::vector<std::vector<Slot>> sets_;  // by set; a primitive's slot has id = its index
+  std::vector<Geom> geoms_;              // scratch of set()
 };
 
 }  // namespace ikinqp::sim

@@ -33,6 +33,8 @@ Simulator::Simulator(const config::Scenario& scenario, int obstacle_slots) : sce
   }
   MjcfOptions plant;
   plant.obstacle_slots = obstacle_slots;
+  plant.obstacle_sets = scenario_.controller.obstacle_sets;
+  plant.obstacle_set_capacity = scenario_.controller.obstacle_set_capacity;
   mjcf_ = build_mjcf(scenario_, plant);
   plant_ = compile_mjcf(mjcf_, scenario_.path + " (sim plant model)");
   MjcfOptions nominal;

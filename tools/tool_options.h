@@ -51,7 +51,7 @@ struct Sweep {
 struct ObstacleOptions {
   std::string config;
   std::string lcm_url;
-  ikinqp::obstacle_t message;  // the message to send (sweep: its ADD)
+  ikinqp::obstacle_t message{};  // the message to send (sweep: its ADD)
   std::optional<Sweep> sweep;
   bool wall_clock = false;  // stamp and pace by the wall clock, not STATE's (no STATE publisher)
 };

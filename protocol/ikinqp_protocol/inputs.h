@@ -50,17 +50,20 @@ struct WaypointInput {
 };
 
 // obstacle_t actions; the wire map is in wire_values.h.
-enum class ObstacleAction : std::uint8_t { kAdd, kMove, kRemove, kAttach, kDetach, kClear };
+enum class ObstacleAction : std::uint8_t { kAdd, kMove, kRemove, kAttach, kDetach, kClear, kSet };
 
 struct ObstacleInput {
   std::int64_t utime = 0;  // the time the pose holds at, STATE clock [us]
-  std::int32_t id = 0;     // the sender's id (>= 0; names the obstacle everywhere)
+  std::int32_t id = 0;     // the sender's id (>= 0; names the obstacle everywhere); SET: the set
   ObstacleAction action = ObstacleAction::kAdd;
   Shape shape;  // ADD: in the obstacle frame (centred at its origin, axis local z)
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // ADD, MOVE: world [m], unit rotation
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();      // ADD, MOVE: world [m/s]
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();      // ADD, MOVE, SET: world [m/s]
   int arm = -1;                                            // ATTACH: arm index
   int link = -1;                                           // ATTACH: index into ArmInfo::links
+  // SET: primitives in the set (0 empties it). They are not in this struct (up to
+  // kMaxObstacleSetSize of them): Decoder::set_shapes() holds them after the decode.
+  int set_size = 0;
 };
 
 }  // namespace ikinqp::protocol

@@ -15,7 +15,8 @@ struct WireLimits {
   int arms = 0;     // most arms of STATE and COMMAND (the scenario's; fewer: the check refuses)
   int max_dof = 0;  // joints of any arm
   int max_contacts = 0;
-  int max_name = 0;  // bytes of a string, NUL excluded
+  int max_name = 0;      // bytes of a string, NUL excluded
+  int max_set_size = 0;  // primitives of an OBSTACLE SET (the scenario's obstacle_set_capacity)
 };
 
 bool scan_state(const void* data, int size, const WireLimits& limits, Rejection& why) noexcept;

@@ -95,6 +95,8 @@ constexpr bool obstacle_action(std::int8_t value, ObstacleAction& out) noexcept 
       return out = ObstacleAction::kDetach, true;
     case O::CLEAR:
       return out = ObstacleAction::kClear, true;
+    case O::SET:
+      return out = ObstacleAction::kSet, true;
     default:
       return false;
   }

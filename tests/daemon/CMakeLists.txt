@@ -25,6 +25,12 @@ if(TARGET ikinqp_daemon)
   target_link_libraries(daemon_status_test PRIVATE ikinqp_daemon GTest::gtest_main ikinqp_warnings)
   target_compile_definitions(daemon_status_test PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(daemon_status_test DISCOVERY_MODE PRE_TEST TEST_PREFIX daemon.)
+  add_executable(daemon_obstacle_set_test obstacle_set_test.cc)
+  target_link_libraries(daemon_obstacle_set_test PRIVATE ikinqp_daemon GTest::gtest_main
+    ikinqp_warnings)
+  target_compile_definitions(daemon_obstacle_set_test
+    PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(daemon_obstacle_set_test DISCOVERY_MODE PRE_TEST TEST_PREFIX daemon.)
 endif()
 
 # Process tests: the daemon and the sim in lockstep as services, the driver checking STATUS and

@@ -100,7 +100,7 @@ TEST(DaemonCycle, DoesNotAllocate) {
   wp.duration = 0.2;
   wp.mode = ikinqp::waypoint_t::APPEND;
 
-  ikinqp::obstacle_t ob;
+  ikinqp::obstacle_t ob{};
   ob.utime = 0;
   ob.id = 5;
   ob.shape = ikinqp::obstacle_t::SPHERE;

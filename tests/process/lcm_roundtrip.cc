@@ -89,7 +89,7 @@ ikinqp::waypoint_t sample_waypoint() {
 }
 
 ikinqp::obstacle_t sample_obstacle() {
-  ikinqp::obstacle_t m;
+  ikinqp::obstacle_t m{};
   m.utime = 6;
   m.id = 3;
   m.action = ikinqp::obstacle_t::ATTACH;

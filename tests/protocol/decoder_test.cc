@@ -575,7 +575,7 @@ TEST_F(DecoderTest, ObstacleQuaternionWithinTheToleranceIsNormalised) {
 TEST_F(DecoderTest, ObstacleActionsIdsAndAttachTargets) {
   using O = ikinqp::obstacle_t;
   ObstacleInput in;
-  for (int a : {6, -1, 127, -128}) {
+  for (int a : {7, -1, 127, -128}) {
     EXPECT_EQ(decode(d, obstacle(static_cast<std::int8_t>(a))), Refusal::kUnknownEnum) << a;
   }
   for (int s : {4, -1, 127}) {
@@ -745,6 +745,154 @@ TEST_F(DecoderTest, DecodingAgainAllocatesNothing) {
   }
   EXPECT_EQ(ok, 400);
   EXPECT_EQ(allocations, 0);
+}
+
+// --- Obstacle sets ---------------------------------------------------------------------------
+
+// Two sets of at most 8 primitives: the scenario's sizes, checked before anything decodes.
+class ObstacleSetTest : public ::testing::Test {
+ protected:
+  static constexpr int kSets = 2;
+  static constexpr int kCapacity = 8;
+  Decoder d{toy_arms(), kSets, kCapacity};
+
+  Refusal decode_set(const ikinqp::obstacle_t& m, ObstacleInput& out) { return decode(d, m, out); }
+};
+
+TEST_F(ObstacleSetTest, EveryShapeIsPlacedInTheWorldFrame) {
+  using O = ikinqp::obstacle_t;
+  ikinqp::obstacle_t m = sphere_set(1, 0);
+  const double h = std::sqrt(0.5);  // 90 degrees about x: local z becomes world -y
+  add_primitive(m, O::SPHERE, {0.1, 0, 0}, {1, 2, 3});
+  add_primitive(m, O::CAPSULE, {0.05, 0.2, 0}, {0, 0, 1}, {h, h, 0, 0});
+  add_primitive(m, O::BOX, {0.1, 0.2, 0.3}, {-1, 0, 0.5});
+  add_primitive(m, O::CYLINDER, {0.05, 0.1, 0}, {0.5, 0.5, 0.5}, {1.0005, 0, 0, 0});
+  ObstacleInput in;
+  ASSERT_EQ(decode_set(m, in), Refusal::kNone);
+  EXPECT_EQ(in.action, ObstacleAction::kSet);
+  EXPECT_EQ(in.id, 1);
+  ASSERT_EQ(in.set_size, 4);
+  EXPECT_TRUE(in.velocity.isApprox(Eigen::Vector3d(0, 0.1, 0)));
+  const std::span<const Shape> s = d.set_shapes(4);
+  EXPECT_EQ(s[0].type, ShapeType::kSphere);
+  EXPECT_DOUBLE_EQ(s[0].radius, 0.1);
+  EXPECT_TRUE(s[0].pose.translation().isApprox(Eigen::Vector3d(1, 2, 3)));
+  EXPECT_EQ(s[1].type, ShapeType::kCapsule);
+  EXPECT_DOUBLE_EQ(s[1].radius, 0.05);
+  // The capsule's end at local +half length lies at world (0, -0.2, 1).
+  EXPECT_TRUE((s[1].pose * Eigen::Vector3d(0, 0, s[1].half_length))
+                  .isApprox(Eigen::Vector3d(0, -0.2, 1), kEps));
+  EXPECT_EQ(s[2].type, ShapeType::kBox);
+  EXPECT_TRUE(s[2].half_extents.isApprox(Eigen::Vector3d(0.1, 0.2, 0.3)));
+  EXPECT_TRUE(s[2].pose.translation().isApprox(Eigen::Vector3d(-1, 0, 0.5)));
+  EXPECT_EQ(s[3].type, ShapeType::kCylinder);
+  EXPECT_DOUBLE_EQ(s[3].half_length, 0.1);
+  // Within the tolerance: normalised, as for single obstacles.
+  EXPECT_NEAR((s[3].pose.linear() - Eigen::Matrix3d::Identity()).norm(), 0.0, kEps);
+}
+
+TEST_F(ObstacleSetTest, AnEmptySetEmptiesAndAFullOneFits) {
+  ObstacleInput in;
+  ASSERT_EQ(decode_set(sphere_set(0, 0), in), Refusal::kNone);
+  EXPECT_EQ(in.set_size, 0);
+  ASSERT_EQ(decode_set(sphere_set(0, kCapacity), in), Refusal::kNone);
+  EXPECT_EQ(in.set_size, kCapacity);
+  EXPECT_TRUE(d.set_shapes(kCapacity)[kCapacity - 1].pose.translation().isApprox(
+      Eigen::Vector3d(0.05 * (kCapacity - 1), 0, 0.5)));
+}
+
+TEST_F(ObstacleSetTest, MoreThanTheScenarioCapacityIsRefusedByTheScan) {
+  Rejection why;
+  const Bytes b = encode(sphere_set(0, kCapacity + 1));
+  EXPECT_FALSE(scan_obstacle(b.data(), size_of(b), d.limits(), why));
+  EXPECT_EQ(why.code, Refusal::kTooLarge);
+  EXPECT_NE(why.view().find("num_primitives"), std::string_view::npos) << why.view();
+  // A decoder without sets takes none.
+  Decoder none(toy_arms());
+  ObstacleInput in;
+  EXPECT_EQ(decode(none, sphere_set(0, 1), in), Refusal::kTooLarge);
+  EXPECT_EQ(decode(none, sphere_set(0, 0), in), Refusal::kUnknownId);
+}
+
+TEST_F(ObstacleSetTest, MalformedCountsAreRefusedBeforeDecoding) {
+  const ikinqp::obstacle_t m = sphere_set(0, 2);
+  const Bytes good = encode(m);
+  // The counts' offsets from the end: sizes (6 doubles) and its count, orientations (8) and its
+  // count, positions (6) and its count, shapes (2 bytes), num_primitives.
+  const std::size_t end = good.size();
+  const std::size_t sizes_count = end - 6 * 8 - 4;
+  const std::size_t orientations_count = sizes_count - 8 * 8 - 4;
+  const std::size_t positions_count = orientations_count - 6 * 8 - 4;
+  const std::size_t primitives_count = positions_count - 2 - 4;
+  const auto refusal = [&](std::size_t at, std::int32_t value) {
+    Bytes b = good;
+    put_i32(b, at, value);
+    Rejection why;
+    ObstacleInput in;
+    return d.decode_obstacle(b.data(), size_of(b), in, why) ? Refusal::kNone : why.code;
+  };
+  EXPECT_EQ(refusal(primitives_count, 2), Refusal::kNone);  // the offsets are right
+  EXPECT_EQ(refusal(primitives_count, -1), Refusal::kTooLarge);
+  EXPECT_EQ(refusal(primitives_count, 1 << 30), Refusal::kTooLarge);
+  EXPECT_EQ(refusal(primitives_count, 1), Refusal::kUndecodable);  // the arrays disagree
+  EXPECT_EQ(refusal(positions_count, 5), Refusal::kUndecodable);
+  EXPECT_EQ(refusal(positions_count, 1 << 30), Refusal::kUndecodable);
+  EXPECT_EQ(refusal(orientations_count, 4), Refusal::kUndecodable);
+  EXPECT_EQ(refusal(sizes_count, -6), Refusal::kUndecodable);
+  for (std::size_t cut : {1, 8, 60}) {
+    const Bytes b(good.begin(), good.end() - static_cast<std::ptrdiff_t>(cut));
+    Rejection why;
+    ObstacleInput in;
+    EXPECT_FALSE(d.decode_obstacle(b.data(), size_of(b), in, why)) << cut;
+    EXPECT_EQ(why.code, Refusal::kUndecodable) << cut;
+  }
+}
+
+TEST_F(ObstacleSetTest, EveryPrimitiveIsCheckedByTheSingleObstacleRules) {
+  using O = ikinqp::obstacle_t;
+  const auto with = [&](const std::function<void(ikinqp::obstacle_t&)>& edit) {
+    ikinqp::obstacle_t m = sphere_set(0, 5);
+    edit(m);
+    return decode(d, m);
+  };
+  // The last primitive broken: each is checked, not only the first.
+  EXPECT_EQ(with([](O& m) { m.positions[13] = kNaN; }), Refusal::kNonFinite);
+  EXPECT_EQ(with([](O& m) { m.orientations[16] = kNaN; }), Refusal::kNonFinite);
+  EXPECT_EQ(with([](O& m) { m.orientations[16] = 1.0 + 2 * kUnitQuaternionTolerance; }),
+            Refusal::kNonUnitQuaternion);
+  EXPECT_EQ(with([](O& m) { m.orientations[16] = 1.0 + 0.5 * kUnitQuaternionTolerance; }),
+            Refusal::kNone);
+  const auto at_radius = [](double r) {
+    return [r](O& m) { m.positions[12] = 0.0, m.positions[13] = r, m.positions[14] = 0.0; };
+  };
+  EXPECT_EQ(with(at_radius(kWorkspaceRadius + kEps)), Refusal::kOutOfRange);
+  EXPECT_EQ(with(at_radius(kWorkspaceRadius - kEps)), Refusal::kNone);
+  EXPECT_EQ(with([](O& m) { m.sizes[12] = 0.0; }), Refusal::kBadSize);
+  EXPECT_EQ(with([](O& m) { m.sizes[12] = kMaxObstacleSize + kEps; }), Refusal::kOutOfRange);
+  EXPECT_EQ(with([](O& m) { m.sizes[12] = kNaN; }), Refusal::kNonFinite);
+  EXPECT_EQ(with([](O& m) { m.shapes[4] = 4; }), Refusal::kUnknownEnum);
+  EXPECT_EQ(with([](O& m) { m.shapes[4] = O::BOX; }), Refusal::kBadSize);  // half extents 0
+  // The set's own fields.
+  EXPECT_EQ(with([](O& m) { m.velocity[0] = kMaxObstacleSpeed + kEps; }), Refusal::kOutOfRange);
+  EXPECT_EQ(with([](O& m) { m.velocity[0] = kNaN; }), Refusal::kNonFinite);
+  EXPECT_EQ(with([](O& m) { m.id = kSets; }), Refusal::kUnknownId);
+  EXPECT_EQ(with([](O& m) { m.id = -1; }), Refusal::kUnknownId);
+  // Primitives belong to a SET only.
+  EXPECT_EQ(with([](O& m) { m.action = O::ADD; }), Refusal::kTooLarge);
+  EXPECT_EQ(with([](O& m) { m.action = O::CLEAR; }), Refusal::kTooLarge);
+}
+
+TEST_F(ObstacleSetTest, DecodingSetsOfAnySizeDoesNotAllocate) {
+  if (IKINQP_TEST_ASAN) GTEST_SKIP() << "allocations are not counted under ASan";
+  std::vector<Bytes> packets;
+  for (int n : {kCapacity, 0, 3, kCapacity, 1}) packets.push_back(encode(sphere_set(1, n)));
+  ObstacleInput in;
+  Rejection why;
+  ikinqp::testing::AllocationScope scope;
+  for (const Bytes& b : packets) {
+    ASSERT_TRUE(d.decode_obstacle(b.data(), size_of(b), in, why)) << why.view();
+  }
+  EXPECT_EQ(scope.count(), 0);
 }
 
 }  // namespace

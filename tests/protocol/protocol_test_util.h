@@ -3,6 +3,7 @@
 // (big-endian; offsets computed from the .lcm layouts, independently of the code under test).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <cstring>
 #include <ikinqp/command_t.hpp>
@@ -116,6 +117,35 @@ inline ikinqp::obstacle_t valid_obstacle() {
   o.arm = "left";
   o.link = "upper";
   return o;
+}
+
+// Appends one primitive to an OBSTACLE SET (every array and count kept consistent).
+inline void add_primitive(ikinqp::obstacle_t& m, std::int8_t shape, std::array<double, 3> size,
+                          std::array<double, 3> position,
+                          std::array<double, 4> orientation = {1, 0, 0, 0}) {
+  m.shapes.push_back(shape);
+  m.positions.insert(m.positions.end(), position.begin(), position.end());
+  m.orientations.insert(m.orientations.end(), orientation.begin(), orientation.end());
+  m.sizes.insert(m.sizes.end(), size.begin(), size.end());
+  m.num_primitives = static_cast<std::int32_t>(m.shapes.size());
+  m.num_position_values = static_cast<std::int32_t>(m.positions.size());
+  m.num_orientation_values = static_cast<std::int32_t>(m.orientations.size());
+  m.num_size_values = static_cast<std::int32_t>(m.sizes.size());
+}
+
+// SET `id` of n spheres of 1 cm radius, 5 cm apart along x at z = 0.5 m, moving at 0.1 m/s
+// along y.
+inline ikinqp::obstacle_t sphere_set(int id, int n) {
+  ikinqp::obstacle_t m{};
+  m.utime = 5000;
+  m.id = id;
+  m.action = ikinqp::obstacle_t::SET;
+  m.orientation[0] = 1.0;
+  m.velocity[1] = 0.1;
+  for (int i = 0; i < n; ++i) {
+    add_primitive(m, ikinqp::obstacle_t::SPHERE, {0.01, 0, 0}, {0.05 * i, 0, 0.5});
+  }
+  return m;
 }
 
 // Big-endian writes into an encoded packet.

@@ -68,20 +68,22 @@ TEST(WireValues, WaypointOutcomesAndGoalSearchesMapToTheirDocumentedConstants) {
   EXPECT_EQ(wire(GoalSearch::kNotFound), +S::GOAL_NOT_FOUND);
 }
 
-TEST(WireValues, ObstacleActionsAreExactlyTheSixDocumented) {
+TEST(WireValues, ObstacleActionsAreExactlyTheSevenDocumented) {
   const std::pair<int, ObstacleAction> documented[] = {
       {0, ObstacleAction::kAdd},    {1, ObstacleAction::kMove},   {2, ObstacleAction::kRemove},
-      {3, ObstacleAction::kAttach}, {4, ObstacleAction::kDetach}, {5, ObstacleAction::kClear}};
+      {3, ObstacleAction::kAttach}, {4, ObstacleAction::kDetach}, {5, ObstacleAction::kClear},
+      {6, ObstacleAction::kSet}};
   for (int v = -128; v < 128; ++v) {
     ObstacleAction a = ObstacleAction::kMove;
     const bool known = obstacle_action(static_cast<std::int8_t>(v), a);
-    EXPECT_EQ(known, v >= 0 && v <= 5) << v;
+    EXPECT_EQ(known, v >= 0 && v <= 6) << v;
     if (known) {
       EXPECT_EQ(a, documented[v].second) << v;
     }
   }
   EXPECT_EQ(+ikinqp::obstacle_t::ATTACH, 3);
   EXPECT_EQ(+ikinqp::obstacle_t::CLEAR, 5);
+  EXPECT_EQ(+ikinqp::obstacle_t::SET, 6);
 }
 
 TEST(WireValues, ObstacleShapesAreExactlyTheFourDocumented) {
