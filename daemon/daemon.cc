@@ -426,6 +426,8 @@ void Daemon::pair_name(const BodyRef& a, const BodyRef& b, std::string& out) con
     const int w =
         body.kind == BodyKind::kObstacle && sender >= 0
             ? protocol::obstacle_name(text + n, room, sender)
+        : body.kind == BodyKind::kObstacleSet
+            ? protocol::obstacle_set_name(text + n, room, body.index, body.element)
             : std::snprintf(text + n, room, "%.*s", static_cast<int>(name.size()), name.data());
     n = std::min(sizeof(text) - 1, n + static_cast<std::size_t>(std::max(0, w)));
   };

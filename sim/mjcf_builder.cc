@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "collision_bits.h"
+#include "ikinqp_protocol/names.h"
 #include "setup_error.h"
 
 namespace ikinqp::sim {
@@ -352,7 +353,7 @@ std::string obstacle_slot_name(int slot) {
 }
 
 std::string obstacle_set_slot_name(int set, int element) {
-  return kObstacleSetPrefix + std::to_string(set) + "#" + std::to_string(element);
+  return protocol::obstacle_set_name(set, element);
 }
 
 std::string build_mjcf(const config::Scenario& scenario, const MjcfOptions& options) {

@@ -207,7 +207,19 @@ const char* obstacle_usage() noexcept {
          "  remove ID\n"
          "  attach ID ARM LINK           fix to the link at its current relative pose\n"
          "  detach ID                    release into the world, at rest\n"
-         "  clear                        remove every runtime obstacle\n"
+         "  clear                        remove every runtime obstacle, empty every set\n"
+         "  set SET (--file FILE | --random N) [--velocity vx vy vz] [CLOUD]\n"
+         "      replace obstacle set SET (0 .. controller.obstacle_sets - 1) with the primitives\n"
+         "      of FILE (lines: sphere R | capsule R HL | cylinder R HL | box HX HY HZ, then\n"
+         "      x y z [qw qx qy qz]; '#' comments) or N random spheres; --random 0 empties it\n"
+         "  stream SET --random N [--rate HZ] [--frames K] [--drift ax ay az] [--period T] "
+         "[CLOUD]\n"
+         "      a perception-like publisher: the N spheres sent as set SET at HZ (default 30),\n"
+         "      K frames (default until SIGINT), drifting back and forth by (ax, ay, az) m every\n"
+         "      T s (default 4), each frame with the cloud's velocity\n"
+         "  CLOUD: [--seed S] [--radius R] [--centre x y z] [--half-extents hx hy hz]: random\n"
+         "      sphere centres uniform in that box (default seed 1, R 0.02, centre 0 0 0.5,\n"
+         "      half extents 0.2 0.2 0.2)\n"
          "  sweep ID R --from x y z --to x y z [--speed V] [--rate HZ] [--passes N]\n"
          "      add a sphere of radius R at FROM and move it to TO at V m/s (default 0.1),\n"
          "      N passes back and forth (default 1), MOVE at HZ (default 50) and at each turn;\n"
@@ -260,6 +272,40 @@ std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* cons
     return true;
   };
 
+  // set and stream.
+  const auto set_option = [&](std::string_view a) {
+    SetSource& src = *o.set;
+    if (a == "--velocity" && command == "set") return pose_option(a);
+    if (a == "--file" && command == "set") {
+      args.word(a, src.file);
+    } else if (a == "--random") {
+      if (args.integer(a, src.random) && src.random < 0) args.fail("--random: expected >= 0");
+      have_at = true;
+    } else if (a == "--seed") {
+      args.integer(a, src.seed);
+    } else if (a == "--radius") {
+      if (args.number(a, src.radius) && !(src.radius > 0.0)) args.fail("--radius: expected > 0");
+    } else if (a == "--centre") {
+      args.numbers(a, src.centre);
+    } else if (a == "--half-extents") {
+      args.numbers(a, src.half_extents);
+    } else if (command == "stream" && a == "--rate") {
+      if (args.number(a, o.stream->rate) && !(o.stream->rate > 0.0))
+        args.fail("--rate: expected > 0");
+    } else if (command == "stream" && a == "--frames") {
+      if (args.integer(a, o.stream->frames) && o.stream->frames < 0)
+        args.fail("--frames: expected >= 0");
+    } else if (command == "stream" && a == "--drift") {
+      args.numbers(a, o.stream->drift);
+    } else if (command == "stream" && a == "--period") {
+      if (args.number(a, o.stream->period) && !(o.stream->period > 0.0))
+        args.fail("--period: expected > 0");
+    } else {
+      return false;
+    }
+    return true;
+  };
+
   while (!args.done()) {
     const std::string_view a = args.take();
     if (a == "--help" || a == "-h") {
@@ -285,6 +331,7 @@ std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* cons
         if (args.integer(a, o.sweep->passes) && o.sweep->passes < 1)
           args.fail("--passes: expected >= 1");
       } else if ((command == "add" || command == "move") && pose_option(a)) {
+      } else if ((command == "set" || command == "stream") && set_option(a)) {
       } else {
         args.fail(command + ": unexpected argument '" + std::string(a) + "'");
       }
@@ -323,6 +370,10 @@ std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* cons
         m.action = O::DETACH;
       } else if (command == "clear") {
         m.action = O::CLEAR;
+      } else if (command == "set" || command == "stream") {
+        m.action = O::SET;
+        o.set = SetSource{};
+        if (command == "stream") o.stream = SetStream{};
       } else if (command == "sweep") {
         m.action = O::ADD;
         m.shape = O::SPHERE;
@@ -340,7 +391,15 @@ std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* cons
     return std::nullopt;
   }
   if (command.empty()) {
-    error = "no command (add, move, remove, attach, detach, clear, sweep)";
+    error = "no command (add, move, remove, attach, detach, clear, sweep, set, stream)";
+    return std::nullopt;
+  }
+  if (o.set && o.set->file.empty() == !have_at) {
+    error = command + ": one of --file and --random is required";
+    return std::nullopt;
+  }
+  if (o.stream && o.set->random == 0) {
+    error = "stream: --random N with N > 0 is required";
     return std::nullopt;
   }
   if ((command == "add" || command == "move" || command == "sweep") &&

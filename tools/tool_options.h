@@ -48,11 +48,31 @@ struct Sweep {
   int passes = 1;                // 2 = there and back, ...
 };
 
+// set / stream: the primitives of an obstacle set, from a file or random spheres.
+struct SetSource {
+  std::string file;        // primitives file (obstacle_set.h), instead of random spheres
+  int random = 0;          // random spheres
+  std::uint64_t seed = 1;  // of the random spheres
+  double radius = 0.02;    // of each random sphere [m]
+  std::array<double, 3> centre{0.0, 0.0, 0.5};        // of the box they are drawn in [m]
+  std::array<double, 3> half_extents{0.2, 0.2, 0.2};  // of that box [m]
+};
+
+// stream: the set sent again at a rate, the whole cloud drifting back and forth.
+struct SetStream {
+  double rate = 30.0;             // frames per second of STATE time [Hz]
+  std::int64_t frames = 0;        // frames to send; 0 = until SIGINT
+  std::array<double, 3> drift{};  // amplitude of the back and forth along x, y, z [m]
+  double period = 4.0;            // of one back and forth [s]
+};
+
 struct ObstacleOptions {
   std::string config;
   std::string lcm_url;
   ikinqp::obstacle_t message{};  // the message to send (sweep: its ADD)
   std::optional<Sweep> sweep;
+  std::optional<SetSource> set;     // set, stream (message.id: the set)
+  std::optional<SetStream> stream;  // stream
   bool wall_clock = false;  // stamp and pace by the wall clock, not STATE's (no STATE publisher)
 };
 

@@ -1,0 +1,50 @@
+# Paper scenario 3 (scenario3_two_arms.yaml) with one obstacle set of up to 512 primitives for a
+# perception pipeline (issue 14; tests/process/obstacle_set_test.sh streams 300 spheres into it).
+name: scenario3_two_arms_sets
+description: Two Kinova Gen3 arms on a beam 0.4 m apart, avoiding each other and a point cloud.
+rate: 1000
+arms:
+  - name: left
+    description: gen3/gen3.urdf
+    collision: gen3/gen3_collision.yaml
+    base: {position: [0, 0.2, 0], rpy: [0, 0, 0]}
+    q_init: [0.0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599, 1.5708]
+  - name: right
+    description: gen3/gen3.urdf
+    collision: gen3/gen3_collision.yaml
+    base: {position: [0, -0.2, 0], rpy: [0, 0, 0]}
+    q_init: [0.0, 0.2618, 3.1416, -2.2689, 0.0, 0.9599, 1.5708]
+environment:
+  # The beam the two bases stand on: 1.0 m along y, 0.1 m wide, 0.05 m deep, top face at z = 0.
+  - {name: beam, type: box, pose: {position: [0, 0, -0.025]}, half_extents: [0.05, 0.5, 0.025]}
+controller:
+  d_buff: 0.02
+  d_infl: 0.15
+  xi: 100                       # velocity damper [1/s]; see README (witness switching)
+  acceleration_limit: 10        # [rad/s^2]; joints also brake before their position limits
+  collision_deceleration: 1     # [m/s^2]; pairs slow down before d_buff
+  jerk_limit: 100               # [rad/s^3]; smooth reference: joint limits approached jerk-limited
+  pose_gain_position: 10
+  pose_gain_orientation: 10
+  damping: 1.0e-3
+  smoothing: 1.0e-2
+  posture: 1.0e-4
+  profile: quintic
+  obstacle_sets: 1              # perception frames, replaced whole by OBSTACLE SET
+  obstacle_set_capacity: 512    # primitives per set
+lcm:
+  url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+sim:
+  physics_rate: 1000            # [Hz]
+  # joint servo (PD + computed-torque feed-forward), per joint: MuJoCo Menagerie's Gen3 gains
+  servo_stiffness: [2000, 2000, 2000, 2000, 500, 500, 500]  # [N m/rad]
+  servo_damping: [100, 100, 100, 100, 50, 50, 50]           # [N m s/rad]
+  mass_scale: 1.05              # model mismatch: the sim 5 % heavier than its controller's model
+  joint_friction: 0.01          # [N m] dry friction, unmodelled by the controller
+  joint_damping: 0.05           # [N m s/rad] viscous damping, unmodelled
+waypoints:
+  centre: [0, 0, 0]             # on the beam, between the two bases
+  radius: 0.9
+  min_height: 0.05              # not under the beam
+  duration: 15
+  seed: 1

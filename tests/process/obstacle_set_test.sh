@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Issue 14: a perception-like publisher (`ikinqp-obstacles stream`) sends a set of N random
+# spheres at 30 Hz of STATE time while the two arms follow waypoints, the sim and the daemon in
+# lockstep in a private network namespace with lcm-logger. Then: the sim logged that it mirrors
+# the N primitives; obstacle_set_check finds the SETs, the set's pairs in STATUS, no refusal and
+# no contact; ikinqp-replay reruns the log with every COMMAND bit-identical.
+#   obstacle_set_test.sh NETNS_RUN BIN_DIR CONFIG URL DIR
+set -u
+[ $# -eq 5 ] || { echo "obstacle_set_test.sh: expected 5 arguments" >&2; exit 2; }
+netns=$1 bin=$2 config=$3 url=$4 dir=$5
+mkdir -p "$dir"
+log=$dir/obstacle_set.lcmlog sim_log=$dir/obstacle_set_sim.stderr
+n=300 frames=180  # 6 s of STATE time at 30 Hz
+
+# The cloud: between and behind the arms' start, drifting 5 cm back and forth along x.
+stream="$bin/tools/ikinqp-obstacles --config $config --lcm-url '$url' stream 0 --random $n
+  --rate 30 --frames $frames --seed 14 --radius 0.02 --centre -0.45 0 0.55
+  --half-extents 0.12 0.35 0.25 --drift 0.05 0 0 --period 3"
+driver="$bin/tools/ikinqp-waypoints --config $config --lcm-url '$url' --append-all --count 3
+  --duration 2 && $stream"
+
+rm -f "$log" "$sim_log"
+"$netns" --timeout 250 \
+  --log "$url" "$log" \
+  --service "exec $bin/sim/ikinqp-sim --config $config --lockstep --lcm-url '$url' 2>$sim_log" \
+  --service "$bin/daemon/ikinqp-daemon --config $config --lockstep --lcm-url '$url'" \
+  -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 500 --timeout 220 \
+  -- bash -c "${driver//$'\n'/ }" || { echo "obstacle_set_test: the run failed"; exit 1; }
+
+grep "obstacle set" "$sim_log"
+grep -q "obstacle set 0: $n primitives mirrored" "$sim_log" ||
+  { echo "obstacle_set_test: the sim did not mirror the $n primitives"; exit 1; }
+"$bin/tests/process/obstacle_set_check" "$log" "$config" 0 $n || exit 1
+"$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --quiet ||
+  { echo "obstacle_set_test: the replay differs from the log"; exit 1; }
+echo "obstacle_set_test: replay bit-identical"
