@@ -142,5 +142,54 @@ TEST(Obstacles, PoolRefusesBadInputAndOverflow) {
   EXPECT_EQ(sim.obstacles().active(), 1);
 }
 
+// An obstacle set on its own pool of mocap bodies: set whole, a refused one changes nothing, a
+// primitive dropped on the flange is a contact named as the daemon names it, and CLEAR (like an
+// empty set) parks every primitive.
+TEST(Contacts, ObstacleSetPrimitivesAreSetWholeAndTheirContactsNamed) {
+  config::Scenario sc = scenario("scenario1_floor");
+  sc.controller.obstacle_sets = 2;
+  sc.controller.obstacle_set_capacity = 40;
+  Simulator sim(sc);
+  ObstaclePool& pool = sim.obstacles();
+  ASSERT_EQ(pool.num_sets(), 2);
+  const int bracelet = mj_name2id(&sim.model(), mjOBJ_BODY, "arm/Bracelet_Link");
+  const Eigen::Vector3d flange(sim.data().xpos[3 * bracelet], sim.data().xpos[3 * bracelet + 1],
+                               sim.data().xpos[3 * bracelet + 2]);
+  // 40 spheres 2 m away, the last one 0.3 m above the flange; all falling at 0.5 m/s.
+  std::vector<Shape> cloud;
+  for (int i = 0; i < 39; ++i)
+    cloud.push_back(Shape::sphere(Eigen::Vector3d(2, 0.05 * i, 1), 0.02));
+  cloud.push_back(Shape::sphere(flange + Eigen::Vector3d(0, 0, 0.3), 0.03));
+  const Eigen::Vector3d down(0, 0, -0.5);
+  ASSERT_EQ(pool.set(1, cloud, down), "");
+  EXPECT_EQ(pool.set_size(1), 40);
+  EXPECT_EQ(pool.set_size(0), 0);
+  // More than the pool holds, or one bad primitive: refused, the set as it was.
+  std::vector<Shape> bad = cloud;
+  bad[5].radius = 0.0;
+  EXPECT_NE(pool.set(1, bad, down), "");
+  bad.assign(41, cloud.front());
+  EXPECT_NE(pool.set(1, bad, down), "");
+  EXPECT_NE(pool.set(2, cloud, down), "");
+  EXPECT_EQ(pool.set_size(1), 40);
+  bool touched = false;
+  for (int i = 0; i < 2000 && !touched; ++i) {
+    ASSERT_EQ(sim.apply(hold_command(sim, initial_q(sc), i)), "");
+    sim.step();
+    touched = has_pair(sim.state(), "arm/", "obstacle_set/1#39");
+  }
+  EXPECT_TRUE(touched);
+  // Replaced by fewer: the rest are parked, away from the arm.
+  ASSERT_EQ(pool.set(1, std::span<const Shape>(cloud).first(3), Eigen::Vector3d::Zero()), "");
+  EXPECT_EQ(pool.set_size(1), 3);
+  for (int i = 0; i < 50; ++i) {
+    ASSERT_EQ(sim.apply(hold_command(sim, initial_q(sc), 2000 + i)), "");
+    sim.step();
+  }
+  EXPECT_FALSE(has_pair(sim.state(), "arm/", "obstacle_set/1#39"));
+  pool.clear();
+  EXPECT_EQ(pool.set_size(1), 0);
+}
+
 }  // namespace
 }  // namespace ikinqp::sim

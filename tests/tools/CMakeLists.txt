@@ -9,6 +9,7 @@ endfunction()
 ikinqp_tools_test(sweep_plan_test ikinqp_tools)
 ikinqp_tools_test(clock_options_test ikinqp_tools)
 ikinqp_tools_test(state_clock_test ikinqp_state_clock)
+ikinqp_tools_test(obstacle_set_test ikinqp_tools)
 
 find_program(IKINQP_LCM_LOGGER lcm-logger)
 if(TARGET ikinqp-daemon AND TARGET ikinqp-sim AND IKINQP_LCM_LOGGER)
