@@ -82,8 +82,10 @@ using testing::encode;
 
 TEST(DaemonCycle, DoesNotAllocate) {
   IKINQP_SKIP_IF_ALLOCATIONS_UNCOUNTED();
-  const config::Scenario sc =
+  config::Scenario sc =
       config::load_scenario(std::string(IKINQP_SOURCE_DIR) + "/config/scenario2_sphere.yaml");
+  sc.controller.obstacle_sets = 1;
+  sc.controller.obstacle_set_capacity = 64;
   Options o;
   o.config = sc.path;
   o.lockstep = true;
@@ -92,6 +94,25 @@ TEST(DaemonCycle, DoesNotAllocate) {
   const config::ArmConfig& arm = sc.arms.front();
 
   ikinqp::state_t state = testing::resting_state(arm);
+
+  // Obstacle sets of 1 .. 64 spheres beside the arm, replaced every 200 cycles.
+  ikinqp::obstacle_t set{};
+  set.action = ikinqp::obstacle_t::SET;
+  set.orientation[0] = 1.0;
+  set.velocity[2] = 0.01;
+  const auto fill_set = [&set](int n, int c) {
+    set.shapes.assign(static_cast<std::size_t>(n), ikinqp::obstacle_t::SPHERE);
+    set.positions.clear(), set.orientations.clear(), set.sizes.clear();
+    for (int i = 0; i < n; ++i) {
+      set.positions.insert(set.positions.end(), {0.7, -0.3 + 0.01 * i, 0.3 + 1e-5 * c});
+      set.orientations.insert(set.orientations.end(), {1.0, 0.0, 0.0, 0.0});
+      set.sizes.insert(set.sizes.end(), {0.02, 0.0, 0.0});
+    }
+    set.num_primitives = n;
+    set.num_position_values = 3 * n;
+    set.num_orientation_values = 4 * n;
+    set.num_size_values = 3 * n;
+  };
 
   ikinqp::waypoint_t wp;
   wp.utime = 0;
@@ -109,6 +130,7 @@ TEST(DaemonCycle, DoesNotAllocate) {
   ob.size[0] = 0.05;
 
   long reads = 0, updates = 0, writes = 0, bare = 0;
+  int last_set = 0;  // primitives of the last SET sent
   constexpr int kCycles = 3000;
   for (int c = 0; c < kCycles; ++c) {
     // The receive path (normally the receive thread; allowed to allocate) feeds the rings.
@@ -131,6 +153,12 @@ TEST(DaemonCycle, DoesNotAllocate) {
       ob.position[0] = 0.8, ob.position[1] = -0.5 + 1e-4 * c, ob.position[2] = 0.3;
       const auto obb = encode(ob);
       d.io().on_packet(LcmIo::Channel::kObstacle, obb.data(), static_cast<int>(obb.size()));
+    }
+    if (c % 200 == 7) {
+      last_set = 1 + (c * 7) % 64;
+      fill_set(last_set, c);
+      const auto setb = encode(set);
+      d.io().on_packet(LcmIo::Channel::kObstacle, setb.data(), static_cast<int>(setb.size()));
     }
     if (c == 0) {  // the first cycle sizes what it sizes: count from the second on
       d.read();
@@ -162,6 +190,7 @@ TEST(DaemonCycle, DoesNotAllocate) {
   EXPECT_EQ(d.status().outcome, +ikinqp::status_t::OK) << d.status().reason;
   EXPECT_GT(d.status().rejected_inputs, 0);
   EXPECT_EQ(d.status().cycle, kCycles);
+  EXPECT_EQ(d.controller().collision_world().obstacle_set_size(0), last_set);
   EXPECT_EQ(reads, 0) << "read() allocated";
   EXPECT_EQ(updates, 0) << "update() (the controller's cycle) allocated";
   EXPECT_EQ(writes, bare) << "write() allocated beyond what LCM's memq transport does";
