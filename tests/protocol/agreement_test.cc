@@ -8,7 +8,8 @@
 // Every message must get the same verdict (accepted, or the same refusal code). For an accepted ADD
 // or MOVE, the solid the daemon hands its CollisionWorld (the decoded shape and pose, moved on by
 // the lead of ikinqp_common/obstacle_time.h, as Daemon::add_obstacle does) must match the geom:
-// type, sizes and world pose to 1e-12 (a capsule of no length is a MuJoCo sphere).
+// type, sizes and world pose to 1e-12 (a capsule of no length is a MuJoCo sphere). OBSTACLE SET
+// likewise: the same verdict, the same count, every primitive the same solid.
 // WAYPOINT: the daemon's decode plus Controller::add_waypoint must take exactly what the tools'
 // check (Decoder::check_waypoint on the message before encoding) takes, with the same code.
 #include <gtest/gtest.h>
@@ -178,6 +179,44 @@ class Corpus {
     return m;
   }
 
+  // An OBSTACLE SET: mostly plainly valid primitives of every shape, some sets with one
+  // borderline or bad primitive (the generators above), some ids or counts out of range.
+  ikinqp::obstacle_t obstacle_set(int sets, int capacity) {
+    using O = ikinqp::obstacle_t;
+    ikinqp::obstacle_t m{};
+    m.utime = utime();
+    m.action = O::SET;
+    m.id = chance(0.9) ? pick(sets) : one_of({sets, -1, 1000});
+    m.orientation[0] = 1.0;
+    if (chance(0.5)) vector3(m.velocity, 1.0, protocol::kMaxObstacleSpeed);
+    const int n = chance(0.9) ? pick(capacity + 1) : one_of({0, capacity, capacity + 1});
+    const int bad = chance(0.3) && n > 0 ? pick(n) : -1;  // the primitive from the edge cases
+    for (int i = 0; i < n; ++i) {
+      double p[3], q[4], z[3];
+      if (i == bad) {
+        vector3(p, 1.5, protocol::kWorkspaceRadius);
+        quaternion(q);
+        for (double& v : z) v = size();
+      } else {
+        for (double& v : p) v = uniform(-1.5, 1.5);
+        Eigen::Vector4d v(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
+        v /= std::max(v.norm(), 1e-3);
+        for (int k = 0; k < 4; ++k) q[k] = v[k];
+        for (double& x : z) x = uniform(0.01, 0.3);
+      }
+      m.shapes.push_back(i == bad && chance(0.2) ? static_cast<std::int8_t>(one_of({4, -1}))
+                                                 : static_cast<std::int8_t>(pick(4)));
+      m.positions.insert(m.positions.end(), p, p + 3);
+      m.orientations.insert(m.orientations.end(), q, q + 4);
+      m.sizes.insert(m.sizes.end(), z, z + 3);
+    }
+    m.num_primitives = n;
+    m.num_position_values = 3 * n;
+    m.num_orientation_values = 4 * n;
+    m.num_size_values = 3 * n;
+    return m;
+  }
+
   ikinqp::waypoint_t waypoint() {
     ikinqp::waypoint_t m{};
     m.utime = now_us_;
@@ -256,27 +295,34 @@ Solid core_solid(const Shape& shape, const Eigen::Isometry3d& body) {
   return s;
 }
 
-// The geom of the pool slot holding obstacle `id`; false when no slot holds it.
-bool sim_solid(sim::Simulator& sim, int id, Solid& out) {
+// The world pose, type and size of geom g (on a mocap body).
+Solid geom_solid(const sim::Simulator& sim, int g) {
   const mjModel& m = sim.model();
   const mjData& d = sim.data();
+  const int mocap = m.body_mocapid[m.geom_bodyid[g]];
+  const double* p = d.mocap_pos + 3 * mocap;
+  const double* q = d.mocap_quat + 4 * mocap;
+  const double* gp = m.geom_pos + 3 * g;
+  const double* gq = m.geom_quat + 4 * g;
+  Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+  body.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+  body.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+  Eigen::Isometry3d local = Eigen::Isometry3d::Identity();
+  local.translation() = Eigen::Vector3d(gp[0], gp[1], gp[2]);
+  local.linear() = Eigen::Quaterniond(gq[0], gq[1], gq[2], gq[3]).normalized().toRotationMatrix();
+  Solid out;
+  out.type = m.geom_type[g];
+  out.size = Eigen::Vector3d(m.geom_size[3 * g], m.geom_size[3 * g + 1], m.geom_size[3 * g + 2]);
+  out.pose = body * local;
+  return out;
+}
+
+// The geom of the pool slot holding obstacle `id`; false when no slot holds it.
+bool sim_solid(sim::Simulator& sim, int id, Solid& out) {
   for (int slot = 0; slot < sim.obstacles().capacity(); ++slot) {
-    const int g = mj_name2id(&m, mjOBJ_GEOM, sim::obstacle_slot_name(slot).c_str());
+    const int g = mj_name2id(&sim.model(), mjOBJ_GEOM, sim::obstacle_slot_name(slot).c_str());
     if (g < 0 || sim.obstacles().obstacle_id(g) != id) continue;
-    const int mocap = m.body_mocapid[m.geom_bodyid[g]];
-    const double* p = d.mocap_pos + 3 * mocap;
-    const double* q = d.mocap_quat + 4 * mocap;
-    const double* gp = m.geom_pos + 3 * g;
-    const double* gq = m.geom_quat + 4 * g;
-    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
-    body.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
-    body.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
-    Eigen::Isometry3d local = Eigen::Isometry3d::Identity();
-    local.translation() = Eigen::Vector3d(gp[0], gp[1], gp[2]);
-    local.linear() = Eigen::Quaterniond(gq[0], gq[1], gq[2], gq[3]).normalized().toRotationMatrix();
-    out.type = m.geom_type[g];
-    out.size = Eigen::Vector3d(m.geom_size[3 * g], m.geom_size[3 * g + 1], m.geom_size[3 * g + 2]);
-    out.pose = body * local;
+    out = geom_solid(sim, g);
     return true;
   }
   return false;
@@ -310,12 +356,12 @@ std::string compare(Solid a, Solid b) {
 class AgreementTest : public ::testing::Test {
  protected:
   AgreementTest()
-      : sc_(config::load_scenario(std::string(IKINQP_SOURCE_DIR) +
-                                  "/config/scenario3_two_arms.yaml")),
+      : sc_(with_sets(config::load_scenario(std::string(IKINQP_SOURCE_DIR) +
+                                            "/config/scenario3_two_arms.yaml"))),
         daemon_(sc_, daemon_options()),
         sim_(sc_, sc_.controller.obstacle_capacity),
         bridge_(sim_, sc_.lcm, "memq://"),
-        tool_(protocol::arm_infos(sc_)) {
+        tool_(sc_) {
     // Both clocks at the same STATE time: the sim's, which the daemon then follows.
     for (int i = 0; i < 150; ++i) sim_.step();
     const ikinqp::state_t state = sim::to_message(sim_.state(), 42);
@@ -324,6 +370,14 @@ class AgreementTest : public ::testing::Test {
     daemon_.io().on_packet(daemon::LcmIo::Channel::kState, b.data(), static_cast<int>(b.size()));
     daemon_.read();
     daemon_.write();
+  }
+
+  static constexpr int kSets = 2;
+  static constexpr int kSetCapacity = 64;
+  static config::Scenario with_sets(config::Scenario sc) {
+    sc.controller.obstacle_sets = kSets;
+    sc.controller.obstacle_set_capacity = kSetCapacity;
+    return sc;
   }
 
   static daemon::Options daemon_options() {
@@ -440,6 +494,67 @@ TEST_F(AgreementTest, DaemonAndSimTakeTheSameObstaclesAndHoldTheSameSolids) {
     EXPECT_GT(verdicts[protocol::wire(r)], 10) << protocol::refusal_name(r);
   }
   EXPECT_GT(compared, 2000);
+}
+
+// OBSTACLE SETs: the same verdict from both, and for an accepted one the same number of
+// primitives, each the same solid (the daemon's CollisionWorld primitive, moved on by the lead,
+// against the sim's set slot geom).
+TEST_F(AgreementTest, DaemonAndSimTakeTheSameSetsAndHoldTheSamePrimitives) {
+  constexpr int kMessages = 400;
+  Corpus corpus(0x5e75, now_us_, tool_.arms());
+  std::map<int, int> verdicts;  // code -> count (0: accepted)
+  int disagreements = 0, mismatches = 0, compared = 0;
+  const CollisionWorld& world = daemon_.controller().collision_world();
+  for (int i = 0; i < kMessages; ++i) {
+    const ikinqp::obstacle_t m = corpus.obstacle_set(kSets, kSetCapacity);
+    const Bytes b = encode(m);
+    const int dv = daemon_verdict(daemon::LcmIo::Channel::kObstacle, b);
+    const int sv = sim_verdict(b);
+    ++verdicts[dv];
+    if (dv != sv) {
+      if (++disagreements <= 10) {
+        ADD_FAILURE() << "set " << i << ": daemon " << dv << ", sim " << sv << ": " << describe(m);
+      }
+      continue;
+    }
+    for (int set = 0; set < kSets; ++set) {
+      const int n = world.obstacle_set_size(set);
+      if (n != sim_.obstacles().set_size(set) && ++mismatches <= 10) {
+        ADD_FAILURE() << "set " << i << ": set " << set << " holds " << n << " in the daemon, "
+                      << sim_.obstacles().set_size(set) << " in the sim";
+      }
+      if (dv != 0 || set != m.id) continue;
+      for (int e = 0; e < n; ++e) {
+        const int g =
+            mj_name2id(&sim_.model(), mjOBJ_GEOM, sim::obstacle_set_slot_name(set, e).c_str());
+        ASSERT_GE(g, 0);
+        const std::string diff =
+            compare(core_solid(world.obstacle_set_shape(set, e), Eigen::Isometry3d::Identity()),
+                    geom_solid(sim_, g));
+        ++compared;
+        if (!diff.empty() && ++mismatches <= 10) {
+          ADD_FAILURE() << "set " << i << " primitive " << e << ": " << diff;
+        }
+      }
+    }
+  }
+  std::printf("agreement: %d OBSTACLE SETs, %d primitives compared; verdicts:", kMessages,
+              compared);
+  for (const auto& [code, n] : verdicts) {
+    std::printf(" %s %d,",
+                code <= 0 ? (code == 0 ? "accepted" : "?")
+                          : protocol::refusal_name(static_cast<Refusal>(code)),
+                n);
+  }
+  std::printf("\n");
+  EXPECT_EQ(disagreements, 0);
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_GT(verdicts[0], 150);
+  for (Refusal r : {Refusal::kTooLarge, Refusal::kNonFinite, Refusal::kOutOfRange,
+                    Refusal::kNonUnitQuaternion, Refusal::kBadSize, Refusal::kUnknownId}) {
+    EXPECT_GT(verdicts[protocol::wire(r)], 3) << protocol::refusal_name(r);
+  }
+  EXPECT_GT(compared, 3000);
 }
 
 // ATTACH to every link of every arm: both take it (the daemon's link index, the sim's body).
