@@ -86,11 +86,7 @@ TEST(DaemonCycle, DoesNotAllocate) {
       config::load_scenario(std::string(IKINQP_SOURCE_DIR) + "/config/scenario2_sphere.yaml");
   sc.controller.obstacle_sets = 1;
   sc.controller.obstacle_set_capacity = 64;
-  Options o;
-  o.config = sc.path;
-  o.lockstep = true;
-  o.lcm_url = "memq://";
-  Daemon d(sc, o);
+  Daemon d(sc, testing::memq_lockstep(sc));
   const config::ArmConfig& arm = sc.arms.front();
 
   ikinqp::state_t state = testing::resting_state(arm);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "ikinqp_common/scenario.h"
+#include "options.h"
 
 namespace ikinqp::daemon::testing {
 
@@ -14,6 +15,15 @@ std::vector<std::uint8_t> encode(const Message& m) {
   std::vector<std::uint8_t> b(static_cast<std::size_t>(m.getEncodedSize()));
   m.encode(b.data(), 0, static_cast<int>(b.size()));
   return b;
+}
+
+// The daemon in lockstep on memq:// (in process, no network).
+inline Options memq_lockstep(const config::Scenario& sc) {
+  Options o;
+  o.config = sc.path;
+  o.lockstep = true;
+  o.lcm_url = "memq://";
+  return o;
 }
 
 // A STATE of one arm at rest at its q_init, step 0, no contacts.

@@ -42,7 +42,7 @@ ikinqp::obstacle_t far_set(int id, int n, double y0 = 0.0, double r = 0.01) {
 
 class DaemonObstacleSet : public ::testing::Test {
  protected:
-  DaemonObstacleSet() : sc_(scenario()), d_(sc_, options()) { cycle(); }
+  DaemonObstacleSet() : sc_(scenario()), d_(sc_, testing::memq_lockstep(sc_)) { cycle(); }
 
   static config::Scenario scenario() {
     config::Scenario sc =
@@ -50,13 +50,6 @@ class DaemonObstacleSet : public ::testing::Test {
     sc.controller.obstacle_sets = 2;
     sc.controller.obstacle_set_capacity = kCapacity;
     return sc;
-  }
-  Options options() const {
-    Options o;
-    o.config = sc_.path;
-    o.lockstep = true;
-    o.lcm_url = "memq://";
-    return o;
   }
   template <typename Message>
   void send(LcmIo::Channel c, const Message& m) {

@@ -89,16 +89,9 @@ class Fed {
  public:
   explicit Fed(const std::string& name)
       : sc_(config::load_scenario(std::string(IKINQP_SOURCE_DIR) + "/config/" + name + ".yaml")),
-        d_(sc_, options(sc_)),
+        d_(sc_, testing::memq_lockstep(sc_)),
         state_(testing::resting_state(sc_.arms.front())) {
     state_.sender = 11;
-  }
-  static Options options(const config::Scenario& sc) {
-    Options o;
-    o.config = sc.path;
-    o.lockstep = true;
-    o.lcm_url = "memq://";
-    return o;
   }
   template <typename Message>
   void send(LcmIo::Channel channel, const Message& m) {

@@ -65,6 +65,7 @@ find_program(IKINQP_LCM_LOGGER lcm-logger)
 if(TARGET ikinqp-daemon AND TARGET ikinqp-sim AND TARGET ikinqp-replay AND IKINQP_LCM_LOGGER)
   add_executable(obstacle_set_check obstacle_set_check.cc)
   target_link_libraries(obstacle_set_check PRIVATE ikinqp_common ikinqp_lcmtypes ikinqp_warnings)
+  target_include_directories(obstacle_set_check PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   add_test(NAME process.obstacle_set_stream
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/obstacle_set_test.sh ${IKINQP_NETNS_RUN}
       ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms_sets.yaml

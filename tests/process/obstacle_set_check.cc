@@ -16,17 +16,11 @@
 #include <string>
 
 #include "ikinqp_common/scenario.h"
+#include "log_event.h"
 
 namespace {
 
-template <typename T>
-bool decode(const lcm::LogEvent& e, T& out) {
-  try {
-    return out.decode(e.data, 0, static_cast<int>(e.datalen)) >= 0;
-  } catch (const std::exception&) {
-    return false;
-  }
-}
+using ikinqp::testing::decode;
 
 struct Seen {
   long sets = 0, wrong_size = 0;       // OBSTACLE SETs of the set

@@ -409,6 +409,20 @@ class AgreementTest : public ::testing::Test {
   std::int64_t now_us_ = 0;
 };
 
+// "agreement: N WHAT, C COMPARED compared; verdicts: accepted .., <refusal> .., ..".
+void print_verdicts(const char* what, int messages, const char* compared_what, int compared,
+                    const std::map<int, int>& verdicts) {
+  std::printf("agreement: %d %s, %d %s compared; verdicts:", messages, what, compared,
+              compared_what);
+  for (const auto& [code, n] : verdicts) {
+    std::printf(" %s %d,",
+                code <= 0 ? (code == 0 ? "accepted" : "?")
+                          : protocol::refusal_name(static_cast<Refusal>(code)),
+                n);
+  }
+  std::printf("\n");
+}
+
 std::string describe(const ikinqp::obstacle_t& m) {
   char text[512];
   std::snprintf(text, sizeof(text),
@@ -473,15 +487,7 @@ TEST_F(AgreementTest, DaemonAndSimTakeTheSameObstaclesAndHoldTheSameSolids) {
       ADD_FAILURE() << "message " << i << ": " << diff << ": " << describe(m);
     }
   }
-  std::printf("agreement: %d OBSTACLE messages, %d solids compared; verdicts:", kMessages,
-              compared);
-  for (const auto& [code, n] : verdicts) {
-    std::printf(" %s %d,",
-                code <= 0 ? (code == 0 ? "accepted" : "?")
-                          : protocol::refusal_name(static_cast<Refusal>(code)),
-                n);
-  }
-  std::printf("\n");
+  print_verdicts("OBSTACLE messages", kMessages, "solids", compared, verdicts);
   EXPECT_EQ(disagreements, 0);
   EXPECT_EQ(solid_mismatches, 0);
   EXPECT_EQ(count_mismatches, 0);
@@ -538,15 +544,7 @@ TEST_F(AgreementTest, DaemonAndSimTakeTheSameSetsAndHoldTheSamePrimitives) {
       }
     }
   }
-  std::printf("agreement: %d OBSTACLE SETs, %d primitives compared; verdicts:", kMessages,
-              compared);
-  for (const auto& [code, n] : verdicts) {
-    std::printf(" %s %d,",
-                code <= 0 ? (code == 0 ? "accepted" : "?")
-                          : protocol::refusal_name(static_cast<Refusal>(code)),
-                n);
-  }
-  std::printf("\n");
+  print_verdicts("OBSTACLE SETs", kMessages, "primitives", compared, verdicts);
   EXPECT_EQ(disagreements, 0);
   EXPECT_EQ(mismatches, 0);
   EXPECT_GT(verdicts[0], 150);

@@ -15,6 +15,7 @@ find_program(IKINQP_LCM_LOGGER lcm-logger)
 if(TARGET ikinqp-daemon AND TARGET ikinqp-sim AND IKINQP_LCM_LOGGER)
   add_executable(tools_sweep_log_check sweep_log_check.cc)
   target_link_libraries(tools_sweep_log_check PRIVATE ikinqp_common ikinqp_lcmtypes ikinqp_warnings)
+  target_include_directories(tools_sweep_log_check PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   set(config ${PROJECT_SOURCE_DIR}/config/scenario2_sphere.yaml)
   add_test(NAME process.tools_sweep_state_clock
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_clock_test.sh ${PROJECT_SOURCE_DIR}/tests/process/netns-run

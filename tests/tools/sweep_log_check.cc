@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "ikinqp_common/scenario.h"
+#include "log_event.h"
 
 namespace {
 
@@ -43,14 +44,7 @@ struct Recorded {
   std::int64_t rejected = 0;                                  // last STATUS rejected_inputs
 };
 
-template <typename T>
-bool decode(const lcm::LogEvent& e, T& out) {
-  try {
-    return out.decode(e.data, 0, static_cast<int>(e.datalen)) >= 0;
-  } catch (const std::exception&) {
-    return false;
-  }
-}
+using ikinqp::testing::decode;
 
 Recorded read(const Args& a, const ikinqp::config::Scenario& sc) {
   lcm::LogFile file(a.log, "r");
