@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <thread>
+#include <vector>
 
 namespace ikinqp::daemon {
 namespace {
@@ -62,6 +63,46 @@ TEST(SpscRing, TwoThreadsKeepOrderAndContent) {
   }
   producer.join();
   EXPECT_FALSE(ring.pop(p));
+}
+
+// Buffers beside a ring: a buffer is reused only once released; every payload arrives intact
+// through two threads, the ring value carrying the buffer's index.
+TEST(SpscBuffers, FullUntilReleasedAndIntactAcrossThreads) {
+  SpscBuffers<std::int64_t> buffers(3, 100);
+  for (std::int64_t k = 0; k < 3; ++k) {
+    ASSERT_EQ(buffers.next(), k);
+    buffers.commit();
+  }
+  EXPECT_EQ(buffers.next(), -1);
+  buffers.release(1);  // the first two
+  EXPECT_EQ(buffers.next(), 3);
+  buffers.release(2);
+
+  struct Index {
+    std::int64_t buffer = -1, seq = 0;
+  };
+  SpscRing<Index, 4> ring;
+  constexpr std::int64_t kCount = 20000;
+  std::thread producer([&] {
+    for (std::int64_t i = 0; i < kCount;) {
+      const std::int64_t b = buffers.next();
+      if (b < 0) continue;
+      std::vector<std::int64_t>& v = buffers.at(b);
+      for (std::int64_t& x : v) x = i;
+      if (!ring.push({b, i})) continue;
+      buffers.commit();
+      ++i;
+    }
+  });
+  Index in;
+  for (std::int64_t expected = 0; expected < kCount;) {
+    if (!ring.pop(in)) continue;
+    ASSERT_EQ(in.seq, expected);
+    for (std::int64_t x : buffers.at(in.buffer)) ASSERT_EQ(x, expected);
+    buffers.release(in.buffer);
+    ++expected;
+  }
+  producer.join();
 }
 
 }  // namespace
