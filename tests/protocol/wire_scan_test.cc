@@ -374,6 +374,24 @@ TEST(WireScan, NoOversizedCountOrLengthAllocatesThroughAnyDecoder) {
 
 // --- The scan is enough for lcm-gen -------------------------------------------------------------
 
+// 1 to 3 flipped bytes or small counts and lengths (-1 .. 10) written anywhere, and one time in
+// four a cut.
+void mutate(Bytes& b, std::mt19937& rng) {
+  const auto pick = [&](std::size_t n) {
+    return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng);
+  };
+  const int edits = 1 + static_cast<int>(pick(3));
+  for (int e = 0; e < edits; ++e) {
+    const std::size_t at = kHash + pick(b.size() - kHash);
+    if (pick(2) == 0 || at + 4 > b.size()) {
+      b[at] = static_cast<std::uint8_t>(pick(256));
+    } else {
+      put_i32(b, at, static_cast<std::int32_t>(pick(12)) - 1);
+    }
+  }
+  if (pick(4) == 0) b.resize(pick(b.size()) + 1);
+}
+
 // Seeded mutations of valid packets (flipped bytes, small counts and lengths written anywhere,
 // cuts): whatever the scan passes, lcm-gen's decoder decodes, within the packet.
 TEST(WireScan, WhatThePassesScanLcmGenDecodes) {
@@ -383,19 +401,7 @@ TEST(WireScan, WhatThePassesScanLcmGenDecodes) {
   for (int trial = 0; trial < 40000; ++trial) {
     const Packet& p = packets[static_cast<std::size_t>(trial) % packets.size()];
     Bytes b = p.bytes;
-    const auto pick = [&](std::size_t n) {
-      return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng);
-    };
-    const int edits = 1 + static_cast<int>(pick(3));
-    for (int e = 0; e < edits; ++e) {
-      const std::size_t at = kHash + pick(b.size() - kHash);
-      if (pick(2) == 0 || at + 4 > b.size()) {
-        b[at] = static_cast<std::uint8_t>(pick(256));
-      } else {
-        put_i32(b, at, static_cast<std::int32_t>(pick(12)) - 1);
-      }
-    }
-    if (pick(4) == 0) b.resize(pick(b.size()) + 1);
+    mutate(b, rng);
     Rejection why;
     if (!scan(p, b, why)) continue;
     ++passed;
@@ -422,6 +428,37 @@ TEST(WireScan, WhatThePassesScanLcmGenDecodes) {
     EXPECT_LE(used, size_of(b)) << p.type << " trial " << trial;
   }
   EXPECT_GT(passed, 1000);  // the property was exercised, not vacuous
+}
+
+// The same for OBSTACLE SETs (three primitives, limits of eight): the four array counts agree
+// with num_primitives whenever the scan passes, so lcm-gen never reads past the packet.
+TEST(WireScan, WhatTheScanPassesOfASetLcmGenDecodes) {
+  std::mt19937 rng(20261218);
+  WireLimits limits = toy_limits();
+  limits.max_set_size = 8;
+  const Bytes valid = encode(sphere_set(0, 3));
+  int passed = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    Bytes b = valid;
+    mutate(b, rng);
+    Rejection why;
+    if (!scan_obstacle(b.data(), size_of(b), limits, why)) continue;
+    ++passed;
+    ikinqp::obstacle_t m{};
+    int used = -1;
+    try {
+      used = m.decode(b.data(), 0, size_of(b));
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "trial " << trial << ": lcm-gen threw " << e.what();
+    }
+    ASSERT_GE(used, 0) << "trial " << trial;
+    EXPECT_LE(used, size_of(b)) << "trial " << trial;
+    EXPECT_LE(m.num_primitives, limits.max_set_size) << "trial " << trial;
+    EXPECT_EQ(m.num_position_values, 3 * m.num_primitives) << "trial " << trial;
+    EXPECT_EQ(m.num_orientation_values, 4 * m.num_primitives) << "trial " << trial;
+    EXPECT_EQ(m.num_size_values, 3 * m.num_primitives) << "trial " << trial;
+  }
+  EXPECT_GT(passed, 1000);
 }
 
 }  // namespace
