@@ -14,8 +14,8 @@ ContactMonitor::ContactMonitor(const mjModel& m, const std::vector<std::string>&
       continue;
     }
     const std::string body_name = mj_id2name(&m, mjOBJ_BODY, body);
-    // A set primitive keeps its slot's name, the daemon's name of it: "obstacle_set/<s>#<e>".
-    if (body_name.rfind(kObstacleSetPrefix, 0) == 0) label_[g] = body_name;
+    // A set primitive keeps its geom's name, the daemon's name of it: "obstacle_set/<s>#<e>".
+    if (body_name.rfind(kObstacleSetPrefix, 0) == 0 && geom_name != nullptr) label_[g] = geom_name;
     for (const std::string& arm : arms) {
       if (body_name.rfind(arm + "/", 0) == 0) {
         label_[g] = body_name;  // "<arm>/<link>": several geoms of a link share it

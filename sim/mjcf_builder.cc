@@ -168,15 +168,17 @@ class Builder {
            << "\" type=\"sphere\" size=\"0.05\" contype=\"0\" conaffinity=\"0\" "
               "rgba=\"0.85 0.2 0.2 0.8\"/>\n    </body>\n";
     }
-    // Set slots beside them, one set per row 10 m apart, one slot 1 m from the next.
+    // One body per set at the origin, its geoms parked in a row 10 m from the next set's, one
+    // geom 1 m from the next.
     for (int set = 0; set < opt_.obstacle_sets; ++set) {
+      out_ << "    <body name=\"" << obstacle_set_body_name(set) << "\" mocap=\"true\">\n";
       for (int e = 0; e < opt_.obstacle_set_capacity; ++e) {
-        const std::string name = obstacle_set_slot_name(set, e);
-        out_ << "    <body name=\"" << name << "\" mocap=\"true\" pos=\"" << num(10.0 * (set + 1))
-             << " " << num(e) << " -1000\">\n      <geom name=\"" << name
-             << "\" type=\"sphere\" size=\"0.05\" contype=\"0\" conaffinity=\"0\" "
-                "rgba=\"0.9 0.5 0.1 0.8\"/>\n    </body>\n";
+        out_ << "      <geom name=\"" << obstacle_set_slot_name(set, e) << "\" pos=\""
+             << num(10.0 * (set + 1)) << " " << num(e)
+             << " -1000\" type=\"sphere\" size=\"0.05\" contype=\"0\" conaffinity=\"0\" "
+                "rgba=\"0.9 0.5 0.1 0.8\"/>\n";
       }
+      out_ << "    </body>\n";
     }
   }
 
@@ -350,6 +352,10 @@ std::string arm_item_name(const std::string& arm, const std::string& urdf_name) 
 
 std::string obstacle_slot_name(int slot) {
   return "obstacle_slot/" + std::to_string(slot);
+}
+
+std::string obstacle_set_body_name(int set) {
+  return kObstacleSetPrefix + std::to_string(set);
 }
 
 std::string obstacle_set_slot_name(int set, int element) {

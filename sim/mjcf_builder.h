@@ -19,9 +19,11 @@ struct MjcfOptions {
 
 // Names inside the generated model. Arm bodies and joints are "<arm>/<urdf name>"; arm geoms
 // "<arm>/<link>/<index>"; environment geoms "world/<name>"; obstacle slots "obstacle_slot/<i>";
-// obstacle set slots "obstacle_set/<set>#<element>" (the daemon's name of a set primitive).
+// obstacle sets: a body "obstacle_set/<set>" with geoms "obstacle_set/<set>#<element>" (the
+// daemon's name of a set primitive).
 std::string arm_item_name(const std::string& arm, const std::string& urdf_name);
 std::string obstacle_slot_name(int slot);
+std::string obstacle_set_body_name(int set);
 std::string obstacle_set_slot_name(int set, int element);
 inline constexpr const char* kObstacleSetPrefix = "obstacle_set/";
 

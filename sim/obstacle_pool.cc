@@ -31,15 +31,17 @@ ObstaclePool::ObstaclePool(mjModel* m, mjData* d, std::vector<std::string> arms)
     slots_.push_back(slot_of(body, mj_name2id(m_, mjOBJ_GEOM, name.c_str())));
   }
   for (int set = 0;; ++set) {
-    std::vector<Slot> slots;
+    const int body = mj_name2id(m_, mjOBJ_BODY, obstacle_set_body_name(set).c_str());
+    if (body < 0) break;
+    SetPool pool;
+    pool.mocap = m_->body_mocapid[body];
     for (int e = 0;; ++e) {
-      const std::string name = obstacle_set_slot_name(set, e);
-      const int body = mj_name2id(m_, mjOBJ_BODY, name.c_str());
-      if (body < 0) break;
-      slots.push_back(slot_of(body, mj_name2id(m_, mjOBJ_GEOM, name.c_str())));
+      const int geom = mj_name2id(m_, mjOBJ_GEOM, obstacle_set_slot_name(set, e).c_str());
+      if (geom < 0) break;
+      const mjtNum* p = m_->geom_pos + 3 * std::ptrdiff_t{geom};
+      pool.slots.push_back({geom, false, Eigen::Vector3d(p[0], p[1], p[2])});
     }
-    if (slots.empty()) break;
-    sets_.push_back(std::move(slots));
+    sets_.push_back(std::move(pool));
   }
 }
 
@@ -178,16 +180,20 @@ std::string ObstaclePool::geom_of(const ObstacleSpec& spec, Geom& out) {
   return {};
 }
 
+void ObstaclePool::shape_geom(int geom, const Geom& g) {
+  mjtNum* size = m_->geom_size + 3 * std::ptrdiff_t{geom};
+  m_->geom_type[geom] = g.type;
+  for (int k = 0; k < 3; ++k) size[k] = g.size[k];
+  m_->geom_rbound[geom] = g.rbound;
+  m_->geom_contype[geom] = collision_bits::kWorldType;
+  m_->geom_conaffinity[geom] = collision_bits::kWorldAffinity;
+}
+
 void ObstaclePool::take(Slot& s, int id, const Geom& g, const ObstacleSpec& spec) {
   s.id = id;
   s.carrier = s.carrier_arm = -1;
   s.velocity = spec.velocity;
-  mjtNum* size = m_->geom_size + 3 * std::ptrdiff_t{s.geom};
-  m_->geom_type[s.geom] = g.type;
-  for (int k = 0; k < 3; ++k) size[k] = g.size[k];
-  m_->geom_rbound[s.geom] = g.rbound;
-  m_->geom_contype[s.geom] = collision_bits::kWorldType;
-  m_->geom_conaffinity[s.geom] = collision_bits::kWorldAffinity;
+  shape_geom(s.geom, g);
   Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
   p.translation() = spec.position;
   p.linear() = spec.orientation.normalized().toRotationMatrix();
@@ -208,30 +214,56 @@ std::string ObstaclePool::add(int id, const ObstacleSpec& spec) {
 std::string ObstaclePool::set(int set, std::span<const Shape> shapes,
                               const Eigen::Vector3d& velocity) {
   if (set < 0 || set >= num_sets()) return "unknown obstacle set " + std::to_string(set);
-  std::vector<Slot>& slots = sets_[static_cast<std::size_t>(set)];
-  if (shapes.size() > slots.size()) {
+  SetPool& pool = sets_[static_cast<std::size_t>(set)];
+  if (shapes.size() > pool.slots.size()) {
     return "obstacle set " + std::to_string(set) + ": " + std::to_string(shapes.size()) +
-           " primitives, the pool holds " + std::to_string(slots.size());
+           " primitives, the pool holds " + std::to_string(pool.slots.size());
   }
+  if (!finite(velocity)) return "obstacle set " + std::to_string(set) + ": non-finite velocity";
   // Every primitive checked before any slot changes: a refused set leaves the old one.
   geoms_.resize(shapes.size());
   for (std::size_t i = 0; i < shapes.size(); ++i) {
     const std::string why = geom_of(obstacle_spec(shapes[i], velocity), geoms_[i]);
     if (!why.empty()) return "obstacle set primitive " + std::to_string(i) + ": " + why;
   }
-  for (std::size_t i = 0; i < slots.size(); ++i) {
+  // The set's body back at the origin: each primitive's geom at its world pose in it; the body
+  // then carries them all with the set's velocity.
+  mjtNum* body = d_->mocap_pos + 3 * std::ptrdiff_t{pool.mocap};
+  mjtNum* body_q = d_->mocap_quat + 4 * std::ptrdiff_t{pool.mocap};
+  for (int k = 0; k < 3; ++k) body[k] = 0.0;
+  body_q[0] = 1.0, body_q[1] = body_q[2] = body_q[3] = 0.0;
+  pool.velocity = velocity;
+  for (std::size_t i = 0; i < pool.slots.size(); ++i) {
+    SetSlot& slot = pool.slots[i];
     if (i < shapes.size()) {
-      take(slots[i], static_cast<int>(i), geoms_[i], obstacle_spec(shapes[i], velocity));
-    } else if (slots[i].id >= 0) {
-      park(slots[i]);
+      shape_geom(slot.geom, geoms_[i]);
+      const Eigen::Quaterniond q(shapes[i].pose.linear());
+      set_geom_pose(slot.geom, shapes[i].pose.translation(), q.normalized());
+      slot.used = true;
+    } else if (slot.used) {
+      park(slot);
     }
   }
   return {};
 }
 
+void ObstaclePool::set_geom_pose(int geom, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  mjtNum* pos = m_->geom_pos + 3 * std::ptrdiff_t{geom};
+  mjtNum* quat = m_->geom_quat + 4 * std::ptrdiff_t{geom};
+  for (int k = 0; k < 3; ++k) pos[k] = p[k];
+  quat[0] = q.w(), quat[1] = q.x(), quat[2] = q.y(), quat[3] = q.z();
+}
+
+void ObstaclePool::park(SetSlot& s) {
+  s.used = false;
+  m_->geom_contype[s.geom] = 0;
+  m_->geom_conaffinity[s.geom] = 0;
+  set_geom_pose(s.geom, s.parked, Eigen::Quaterniond::Identity());
+}
+
 int ObstaclePool::set_size(int set) const {
   int n = 0;
-  for (const Slot& s : sets_[static_cast<std::size_t>(set)]) n += s.id >= 0 ? 1 : 0;
+  for (const SetSlot& s : sets_[static_cast<std::size_t>(set)].slots) n += s.used ? 1 : 0;
   return n;
 }
 
@@ -293,21 +325,18 @@ void ObstaclePool::clear() {
   for (Slot& s : slots_) {
     if (s.id >= 0) park(s);
   }
-  for (std::vector<Slot>& slots : sets_) {
-    for (Slot& s : slots) {
-      if (s.id >= 0) park(s);
+  for (SetPool& pool : sets_) {
+    for (SetSlot& s : pool.slots) {
+      if (s.used) park(s);
     }
+    pool.velocity.setZero();
   }
 }
 
 void ObstaclePool::advance(double dt) {
-  for (std::vector<Slot>& slots : sets_) {
-    for (Slot& s : slots) {
-      if (s.id < 0 || s.velocity.isZero()) continue;
-      Eigen::Isometry3d p = pose(s);
-      p.translation() += s.velocity * dt;
-      set_pose(s, p);
-    }
+  for (const SetPool& pool : sets_) {
+    mjtNum* p = d_->mocap_pos + 3 * std::ptrdiff_t{pool.mocap};
+    for (int k = 0; k < 3; ++k) p[k] += pool.velocity[k] * dt;
   }
   for (Slot& s : slots_) {
     if (s.id < 0) continue;

@@ -1,7 +1,7 @@
 // Runtime obstacles mirrored from the OBSTACLE channel onto a fixed pool of mocap bodies, each
-// with one geom whose type and size are set when the slot is taken; obstacle sets likewise, on
-// a pool of obstacle_sets x obstacle_set_capacity bodies. Free slots are parked far below the
-// scene with collisions off.
+// with one geom whose type and size are set when the slot is taken; obstacle sets on one mocap
+// body each with obstacle_set_capacity such geoms. Free slots are parked far below the scene with
+// collisions off.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -76,9 +76,26 @@ class ObstaclePool {
     double rbound = 0.0;
   };
 
+  // An obstacle set: one mocap body carrying a geom per primitive (MuJoCo's broad phase pairs
+  // bodies, so a pool of thousands of bodies would not fit its stack); the geoms' local poses are
+  // the primitives' world poses when set, and the body moves them all with the set's velocity.
+  struct SetSlot {
+    int geom = -1;
+    bool used = false;
+    Eigen::Vector3d parked = Eigen::Vector3d::Zero();  // local position when free
+  };
+  struct SetPool {
+    int mocap = -1;
+    std::vector<SetSlot> slots;
+    Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // [m/s]
+  };
+
   Slot slot_of(int body, int geom) const;
   static std::string geom_of(const ObstacleSpec& spec, Geom& out);  // why not, or empty
+  void shape_geom(int geom, const Geom& g);  // type, size, bound; collisions on
   void take(Slot& s, int id, const Geom& g, const ObstacleSpec& spec);
+  void set_geom_pose(int geom, const Eigen::Vector3d& p, const Eigen::Quaterniond& q);
+  void park(SetSlot& s);
 
   Slot* find(int id);
   const Slot* find_geom(int geom) const;
@@ -91,8 +108,8 @@ class ObstaclePool {
   mjData* d_;
   std::vector<std::string> arms_;
   std::vector<Slot> slots_;
-  std::vector<std::vector<Slot>> sets_;  // by set; a primitive's slot has id = its index
-  std::vector<Geom> geoms_;              // scratch of set()
+  std::vector<SetPool> sets_;
+  std::vector<Geom> geoms_;  // scratch of set()
 };
 
 }  // namespace ikinqp::sim
