@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ikinqp_protocol/limits.h"
 #include "sim_test_util.h"
 
 namespace ikinqp::sim {
@@ -189,6 +190,28 @@ TEST(Contacts, ObstacleSetPrimitivesAreSetWholeAndTheirContactsNamed) {
   EXPECT_FALSE(has_pair(sim.state(), "arm/", "obstacle_set/1#39"));
   pool.clear();
   EXPECT_EQ(pool.set_size(1), 0);
+}
+
+// The largest pool the protocol allows (16 sets of 1024) builds, takes a full set and steps.
+TEST(Contacts, TheLargestObstacleSetPoolBuildsAndSteps) {
+  config::Scenario sc = scenario("scenario1_floor");
+  sc.controller.obstacle_sets = protocol::kMaxObstacleSets;
+  sc.controller.obstacle_set_capacity = protocol::kMaxObstacleSetSize;
+  Simulator sim(sc);
+  ASSERT_EQ(sim.obstacles().num_sets(), protocol::kMaxObstacleSets);
+  std::vector<Shape> cloud;
+  for (int i = 0; i < protocol::kMaxObstacleSetSize; ++i) {
+    cloud.push_back(Shape::sphere(Eigen::Vector3d(3.0 + 0.01 * i, 0, 1), 0.01));
+  }
+  ASSERT_EQ(sim.obstacles().set(protocol::kMaxObstacleSets - 1, cloud, Eigen::Vector3d::Zero()),
+            "");
+  for (int i = 0; i < 10; ++i) {
+    ASSERT_EQ(sim.apply(hold_command(sim, initial_q(sc), i)), "");
+    sim.step();
+  }
+  EXPECT_EQ(sim.obstacles().set_size(protocol::kMaxObstacleSets - 1),
+            protocol::kMaxObstacleSetSize);
+  EXPECT_TRUE(sim.state().contacts.empty());
 }
 
 }  // namespace
