@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "ikinqp_protocol/lcm_url.h"
+
 namespace ikinqp::daemon {
 
 std::int64_t monotonic_ns() noexcept {
@@ -28,9 +30,13 @@ LcmIo::LcmIo(const std::string& url, const config::Scenario& scenario)
       lcm_(url),
       decoder_(scenario) {
   if (!lcm_.good()) throw std::runtime_error("cannot start LCM on '" + url + "'");
-  lcm_.subscribeFunction(channels_.state_channel, &LcmIo::on_state, this);
-  lcm_.subscribeFunction(channels_.waypoint_channel, &LcmIo::on_waypoint, this);
-  lcm_.subscribeFunction(channels_.obstacle_channel, &LcmIo::on_obstacle, this);
+  // LCM's default queue would drop a burst unseen (ikinqp_protocol/lcm_url.h).
+  for (lcm::Subscription* sub :
+       {lcm_.subscribeFunction(channels_.state_channel, &LcmIo::on_state, this),
+        lcm_.subscribeFunction(channels_.waypoint_channel, &LcmIo::on_waypoint, this),
+        lcm_.subscribeFunction(channels_.obstacle_channel, &LcmIo::on_obstacle, this)}) {
+    sub->setQueueCapacity(protocol::kLcmQueueCapacity);
+  }
 }
 
 LcmIo::~LcmIo() {

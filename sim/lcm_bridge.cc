@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 
+#include "ikinqp_protocol/lcm_url.h"
 #include "lcm_messages.h"
 #include "setup_error.h"
 
@@ -30,8 +31,12 @@ LcmBridge::LcmBridge(Simulator& sim, const config::LcmConfig& channels, const st
       decoder_(sim.scenario()),
       sender_(new_sender_id()) {
   if (!lcm_.good()) throw SetupError("LCM: cannot start provider '" + url + "'");
-  lcm_.subscribeFunction(channels_.command_channel, &LcmBridge::on_command, this);
-  lcm_.subscribeFunction(channels_.obstacle_channel, &LcmBridge::on_obstacle, this);
+  // LCM's default queue would drop a burst unseen (ikinqp_protocol/lcm_url.h).
+  for (lcm::Subscription* sub :
+       {lcm_.subscribeFunction(channels_.command_channel, &LcmBridge::on_command, this),
+        lcm_.subscribeFunction(channels_.obstacle_channel, &LcmBridge::on_obstacle, this)}) {
+    sub->setQueueCapacity(protocol::kLcmQueueCapacity);
+  }
 }
 
 bool LcmBridge::handle(int timeout_ms) {

@@ -11,6 +11,15 @@ target_include_directories(daemon_ring_test PRIVATE ${PROJECT_SOURCE_DIR}/daemon
 ikinqp_daemon_test(options_test ikinqp_daemon_io ikinqp_tools)
 ikinqp_daemon_test(sphere_waypoints_test ikinqp_tools)
 ikinqp_daemon_test(realtime_test ikinqp_daemon_io)
+# LCM's own receive queue, over udpm in a private network namespace.
+add_executable(daemon_lcm_io_test lcm_io_test.cc)
+target_link_libraries(daemon_lcm_io_test PRIVATE ikinqp_daemon_io GTest::gtest_main ikinqp_warnings)
+target_compile_definitions(daemon_lcm_io_test PRIVATE IKINQP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME process.daemon_lcm_queue
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/process/netns-run --timeout 60
+    -- $<TARGET_FILE:daemon_lcm_io_test>)
+set_tests_properties(process.daemon_lcm_queue PROPERTIES
+  ENVIRONMENT "IKINQP_TEST_LCM_URL=udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304")
 
 # Tests of the whole daemon: only once the controller is there.
 if(TARGET ikinqp_daemon)
