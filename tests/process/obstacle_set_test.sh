@@ -3,7 +3,8 @@
 # spheres at 30 Hz of STATE time while the two arms follow waypoints, the sim and the daemon in
 # lockstep in a private network namespace with lcm-logger. Then: the sim logged that it mirrors
 # the N primitives; obstacle_set_check finds the SETs, the set's pairs in STATUS, no refusal and
-# no contact; ikinqp-replay reruns the log with every COMMAND bit-identical.
+# no contact; ikinqp-replay reruns the log with every COMMAND bit-identical (first, so that an
+# incomplete log is found and the run retried once).
 #   obstacle_set_test.sh NETNS_RUN BIN_DIR CONFIG URL DIR
 set -u
 [ $# -eq 5 ] || { echo "obstacle_set_test.sh: expected 5 arguments" >&2; exit 2; }
@@ -19,18 +20,31 @@ stream="$bin/tools/ikinqp-obstacles --config $config --lcm-url '$url' stream 0 -
 driver="$bin/tools/ikinqp-waypoints --config $config --lcm-url '$url' --append-all --count 3
   --duration 2 && $stream"
 
-rm -f "$log" "$sim_log"
-"$netns" --timeout 250 \
-  --log "$url" "$log" \
-  --service "exec $bin/sim/ikinqp-sim --config $config --lockstep --lcm-url '$url' 2>$sim_log" \
-  --service "$bin/daemon/ikinqp-daemon --config $config --lockstep --lcm-url '$url'" \
-  -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 500 --timeout 220 \
-  -- bash -c "${driver//$'\n'/ }" || { echo "obstacle_set_test: the run failed"; exit 1; }
+run() {
+  rm -f "$log" "$sim_log"
+  "$netns" --timeout 250 \
+    --log "$url" "$log" \
+    --service "exec $bin/sim/ikinqp-sim --config $config --lockstep --lcm-url '$url' 2>$sim_log" \
+    --service "$bin/daemon/ikinqp-daemon --config $config --lockstep --lcm-url '$url'" \
+    -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 500 --timeout 220 \
+    -- bash -c "${driver//$'\n'/ }" || { echo "obstacle_set_test: the run failed"; exit 1; }
+}
+
+# A log the logger lost a packet of (a busy machine: see the README, LCM's own queue) cannot be
+# replayed (exit 2): the run is retried once.
+run
+"$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --quiet
+rc=$?
+if [ $rc -eq 2 ]; then
+  echo "obstacle_set_test: the log is incomplete (above); one retry"
+  run
+  "$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --quiet
+  rc=$?
+fi
+[ $rc -eq 0 ] || { echo "obstacle_set_test: the replay differs from the log (exit $rc)"; exit 1; }
+echo "obstacle_set_test: replay bit-identical"
 
 grep "obstacle set" "$sim_log"
 grep -q "obstacle set 0: $n primitives mirrored" "$sim_log" ||
   { echo "obstacle_set_test: the sim did not mirror the $n primitives"; exit 1; }
 "$bin/tests/process/obstacle_set_check" "$log" "$config" 0 $n || exit 1
-"$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --quiet ||
-  { echo "obstacle_set_test: the replay differs from the log"; exit 1; }
-echo "obstacle_set_test: replay bit-identical"
