@@ -335,6 +335,11 @@ void read_controller(MapReader r, const Scenario& sc, ControllerConfig& c) {
   if (c.jerk_limit > 0.0 && !(c.acceleration_limit > 0.0)) {
     r.fail("jerk_limit", "needs acceleration_limit > 0");
   }
+  c.collision_jerk = r.number("collision_jerk", c.collision_jerk,
+                              {.lo = 0.0,
+                               .hi = limits::kMaxJerk,
+                               .unit = "m/s^3",
+                               .note = "0 = off; used with jerk_limit and collision_deceleration"});
   c.finite_difference_step =
       r.number("finite_difference_step", c.finite_difference_step,
                {.lo = limits::kMinDifferenceStep, .hi = limits::kMaxDifferenceStep, .unit = "rad"});

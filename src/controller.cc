@@ -148,6 +148,9 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
     throw std::invalid_argument(
         "controller: jerk_limit must be 0 (off) or > 0 with acceleration_limit > 0");
   }
+  if (!(settings.collision_jerk >= 0.0)) {
+    throw std::invalid_argument("controller: collision_jerk must be >= 0 (0 = off)");
+  }
 
   CollisionWorldConfig world_config;
   for (const ArmDescription& d : arms) {
@@ -235,6 +238,8 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   v_prev_ = Eigen::VectorXd::Zero(n_);
   a_ = Eigen::VectorXd::Zero(n_);
   row_distance_ = Eigen::VectorXd::Constant(m, kInf);
+  row_hard_lb_ = Eigen::VectorXd::Zero(m);
+  row_obstacle_rate_ = Eigen::VectorXd::Zero(m);
   row_pair_.assign(static_cast<std::size_t>(m), -1);
   pair_row_.assign(static_cast<std::size_t>(m), -1);
   previous_pair_row_.assign(static_cast<std::size_t>(m), -1);
@@ -504,6 +509,8 @@ void Controller::fill_collision_rows() noexcept {
     }
     lbA[r] = -approach - d_dot_obstacle;
     ubA[r] = kInf;
+    row_hard_lb_[r] = lbA[r];
+    row_obstacle_rate_[r] = d_dot_obstacle;
   }
   qp_.resize(n_, rows);
   solver_.remap_rows(
@@ -544,7 +551,7 @@ int Controller::fill_smooth_bounds(double min_scale) noexcept {
       if (used != 1.0) ++relaxed;
     }
   }
-  return relaxed;
+  return relaxed + fill_smooth_rows(min_scale);
 }
 
 // The smooth window of joint j of `arm` inside [lo, hi], with the jerk bound `scale` times
@@ -571,8 +578,44 @@ bool Controller::smooth_window(const Arm& arm, int j, double scale, double& lo,
   return true;
 }
 
+// Per row of a pair outside the buffer: the closing speed c = -(grad_d v) - d_dot_obstacle
+// after this cycle still lets the pair stop before d_buff on a profile of collision_jerk and 8/9
+// collision_deceleration (the joints' stoppable_speed, along the normal; c0 from v_prev on this
+// cycle's gradient), so a row engages with its acceleration ramping. A row that cannot (it came
+// within d_infl too fast, or after a relaxed cycle) gets a wider jerk, or its hard bound.
+int Controller::fill_smooth_rows(double min_scale) noexcept {
+  auto lbA = qp_.lbA();
+  lbA = row_hard_lb_.head(qp_.m());
+  const double a_c = settings_.collision_deceleration;
+  if (!(settings_.collision_jerk > 0.0 && a_c > 0.0)) return 0;
+  const auto A = qp_.A();
+  int relaxed = 0;
+  for (int r = 0; r < qp_.m(); ++r) {
+    const double gap = row_distance_[r] - settings_.d_buff;
+    if (!(gap > 0.0)) continue;
+    const double rate = row_obstacle_rate_[r];
+    const double c0 = -A.row(r).dot(v_prev_) - rate;
+    const double hi = -row_hard_lb_[r] - rate;
+    const double lo = std::fmin(hi, c0 - a_c * dt_);
+    double used = 0.0;
+    for (const double scale : kJerkScales) {
+      if (scale < min_scale) continue;
+      const Brake brake{kBrakeShare * scale * settings_.collision_jerk, a_c * 8.0 / 9.0};
+      const double c = stoppable_speed(lo, hi, c0, gap, brake, dt_);
+      if (c > -kInf) {
+        lbA[r] = -c - rate;
+        used = scale;
+        break;
+      }
+    }
+    if (used != 1.0) ++relaxed;
+  }
+  return relaxed;
+}
+
 void Controller::use_hard_constraints() noexcept {
   apply_acceleration_bounds(1.0);
+  qp_.lbA() = row_hard_lb_.head(qp_.m());
   smooth_active_ = false;
 }
 

@@ -247,6 +247,9 @@ class Controller {
   // it at least) or was empty (they keep their hard one).
   int fill_smooth_bounds(double min_scale) noexcept;
   bool smooth_window(const Arm& arm, int j, double scale, double& lo, double& hi) const noexcept;
+  // The same for the collision rows (collision_jerk); returns the rows that kept their hard bound
+  // or needed a wider jerk.
+  int fill_smooth_rows(double min_scale) noexcept;
   // Jerk bounds tried, in units of jerk_limit, for a joint whose smooth window is empty.
   static constexpr double kJerkScales[] = {1.0, 4.0, 16.0, 64.0};
   void use_hard_constraints() noexcept;  // qp_ back to the hard bounds
@@ -274,6 +277,8 @@ class Controller {
   Eigen::VectorXd q_, v_, v_prev_, a_;
   Eigen::VectorXd lb_free_, ub_free_;   // bounds without the acceleration terms [rad/s]
   Eigen::VectorXd row_distance_;        // d of each collision row's pair this cycle [m]
+  Eigen::VectorXd row_hard_lb_;         // each row's bound without collision_jerk [m/s]
+  Eigen::VectorXd row_obstacle_rate_;   // d_dot of each row from the obstacles' motion [m/s]
   std::vector<int> row_pair_;           // collision row -> pair of the world's list
   std::vector<int> pair_row_;           // pair of this cycle -> row, -1: none
   std::vector<int> previous_pair_row_;  // the same for the previous cycle's pairs

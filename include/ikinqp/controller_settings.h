@@ -44,7 +44,7 @@ struct ControllerSettings {
   bool broad_phase = true;  // false: every candidate pair is checked every cycle
   bool warm_start = true;   // start each QP from the previous working set
   Profile profile = Profile::kQuintic;
-  int qp_max_iterations = 500;    // working-set changes per solve
+  int qp_max_iterations = 500;  // working-set changes per solve
   // Per solve [s]: a real-time deadline, so the one input of a cycle a log cannot hold (the
   // machine's speed). Without a deadline (lockstep, replay) it is kNoSolveTimeCap.
   double qp_max_time = 5e-4;
@@ -64,6 +64,10 @@ struct ControllerSettings {
   // jerk_limit dt. Cycles where this cannot hold with the hard constraints are solved with wider
   // profiles, or without them, and flagged kAccelerationRelaxed. 0 = off.
   double jerk_limit = 0.0;  // [rad/s^3] per joint; needs acceleration_limit > 0
+  // With jerk_limit: a pair's closing speed is kept where it can still stop before d_buff on a
+  // profile of this jerk and collision_deceleration, so a collision row engages with its
+  // acceleration ramping too. 0 = off (the row's bound then steps, within the cap).
+  double collision_jerk = 0.0;  // [m/s^3]; used with jerk_limit > 0 and collision_deceleration > 0
   // Reach and waypoint outcomes. Every accepted waypoint gets a goal configuration searched
   // (GoalIk) within the cycles, goal_search_budget iterations per cycle and at most one collision
   // check; a segment that stalls, or whose only goal configurations are away from its start one,
@@ -84,6 +88,7 @@ struct ControllerSettings {
     s.acceleration_limit = 0.0;
     s.collision_deceleration = 0.0;
     s.jerk_limit = 0.0;
+    s.collision_jerk = 0.0;
     s.gradient = GradientMode::kFiniteDifference;
     s.broad_phase = false;
     s.pair_capacity = 0;

@@ -1,7 +1,8 @@
 // The smooth reference (ControllerSettings::jerk_limit): a joint limit engages without a jump of
-// the reference acceleration (its braking profile has jerk jerk_limit), a collision row engages
-// with the acceleration's change per cycle within the cap (20 jerk_limit dt), except in cycles
-// flagged relaxed, and the hard constraints still hold.
+// the reference acceleration (its braking profile has jerk jerk_limit), a collision row too with
+// collision_jerk (the pair's braking profile), else with the acceleration's change per cycle
+// within the cap (20 jerk_limit dt), except in cycles flagged relaxed, and the hard constraints
+// still hold.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -24,6 +25,9 @@ struct Motion {
                            // cycle `from` on [rad/s^3]
   int relaxed = 0;         // cycles flagged relaxed
   int cycles = 0;
+  // The same peak over the cycles before any pair first comes within 1 mm of d_buff (while rows
+  // engage and brake, before the arm slides along the obstacle).
+  double peak_jerk_approach = 0.0;
   double closest_to_limit = kInf;  // of joint 4 to its lower limit [rad]
   double min_distance = kInf;      // over checked pairs [m]
   bool limits_held = true;         // position and velocity limits at every cycle
@@ -34,6 +38,7 @@ struct Motion {
 template <typename Before>
 Motion run(Controller& c, int cycles, int from, Before before) {
   Motion r;
+  bool arrived = false;
   Eigen::VectorXd a_prev = c.a();
   for (int k = 0; k < cycles; ++k) {
     before(k);
@@ -49,6 +54,10 @@ Motion run(Controller& c, int cycles, int from, Before before) {
       EXPECT_FALSE(s.jerk_relaxed) << "cycle " << k;
       EXPECT_EQ(s.outcome, CycleOutcome::kOk) << "cycle " << k << ": " << s.reason;
       if (k >= from) r.peak_jerk = std::max(r.peak_jerk, jerk);
+    }
+    arrived = arrived || s.min_distance < c.settings().d_buff + 1e-3;
+    if (!arrived && s.outcome == CycleOutcome::kOk && k >= from) {
+      r.peak_jerk_approach = std::max(r.peak_jerk_approach, jerk);
     }
     r.min_distance = std::min(r.min_distance, s.min_distance);
     const ArmModel& m = c.arm_model(0);
@@ -105,9 +114,10 @@ TEST(ControllerSmooth, WithoutTheBoundTheLimitEngagesWithAJump) {
 }
 
 // A static sphere in the tip's path to a waypoint: the pair's row engages within the cap.
-Motion approach_obstacle(double jerk_limit, double* closest_obstacle) {
+Motion approach_obstacle(double jerk_limit, double collision_jerk, double* closest_obstacle) {
   config::Scenario sc = scenario("scenario1_floor");
   sc.controller.jerk_limit = jerk_limit;
+  sc.controller.collision_jerk = collision_jerk;
   auto c = controller(sc);
   const Eigen::Vector3d start = c->tip_pose(0).translation();
   Waypoint w;
@@ -134,19 +144,36 @@ Motion approach_obstacle(double jerk_limit, double* closest_obstacle) {
 
 TEST(ControllerSmooth, ObstacleApproachedWithTheJerkBound) {
   double closest = kInf;
-  const Motion r = approach_obstacle(100.0, &closest);
-  std::printf("obstacle approach: peak |jerk| %.2f rad/s^3, %d of %d relaxed, closest %.4f m\n",
-              r.peak_jerk, r.relaxed, r.cycles, closest);
+  const Motion r = approach_obstacle(100.0, 10.0, &closest);
+  std::printf(
+      "obstacle approach: peak |jerk| %.2f rad/s^3 (%.2f until within 1 mm of d_buff), %d of %d "
+      "relaxed, closest %.4f m\n",
+      r.peak_jerk, r.peak_jerk_approach, r.relaxed, r.cycles, closest);
   EXPECT_TRUE(r.limits_held);
   EXPECT_GE(r.min_distance, 0.02 - 1e-3);
   EXPECT_LT(closest, 0.03);                             // the row did engage
   EXPECT_LE(r.peak_jerk, 20.0 * 100.0 * (1.0 + 1e-6));  // the cap
+  // The rows engage and brake the tip on their profile: the jerk stays within jerk_limit until
+  // the pair is at d_buff (then the arm slides along the sphere; the cap bounds that).
+  EXPECT_LE(r.peak_jerk_approach, 100.0 * (1.0 + 1e-6));
   EXPECT_LE(r.relaxed, r.cycles / 100);
+}
+
+// Without collision_jerk the rows' bound steps when it engages (the braking curve at 0.065 m, the
+// damper at d_buff): the check above can fail.
+TEST(ControllerSmooth, WithoutTheRowProfileTheRowEngagesWithAJump) {
+  double closest = kInf;
+  const Motion r = approach_obstacle(100.0, 0.0, &closest);
+  std::printf(
+      "obstacle approach, no collision_jerk: peak |jerk| %.1f until within 1 mm of d_buff\n",
+      r.peak_jerk_approach);
+  EXPECT_GE(r.min_distance, 0.02 - 1e-3);
+  EXPECT_GT(r.peak_jerk_approach, 1000.0);
 }
 
 TEST(ControllerSmooth, WithoutTheBoundTheObstacleRowEngagesWithAJump) {
   double closest = kInf;
-  const Motion r = approach_obstacle(0.0, &closest);
+  const Motion r = approach_obstacle(0.0, 0.0, &closest);
   std::printf("obstacle approach, no jerk limit: peak |jerk| %.1f rad/s^3, closest %.4f m\n",
               r.peak_jerk, closest);
   EXPECT_GE(r.min_distance, 0.02 - 1e-3);
@@ -161,6 +188,9 @@ TEST(ControllerSmooth, SettingsAreChecked) {
   EXPECT_THROW(config::make_controller(sc), std::invalid_argument);
   sc.controller.acceleration_limit = 10.0;
   sc.controller.jerk_limit = -1.0;
+  EXPECT_THROW(config::make_controller(sc), std::invalid_argument);
+  sc.controller.jerk_limit = 100.0;
+  sc.controller.collision_jerk = -1.0;
   EXPECT_THROW(config::make_controller(sc), std::invalid_argument);
 }
 

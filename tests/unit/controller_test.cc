@@ -118,8 +118,11 @@ TEST(Controller, BoundsFromPositionVelocityAndAccelerationLimits) {
   EXPECT_NEAR(c2->qp().ub()[4], 1.2218, 1e-12);
 }
 
+// The rows' hard bound (collision_jerk off; with it a row's bound is tighter, never looser: see
+// controller_smooth_test).
 TEST(Controller, EveryPairWithinInfluenceGetsOneDamperRowAndNoOtherRow) {
-  const config::Scenario sc = scenario("scenario2_sphere");
+  config::Scenario sc = scenario("scenario2_sphere");
+  sc.controller.collision_jerk = 0.0;
   auto c = controller(sc);
   c->build();
   const QpProblem& qp = c->qp();
