@@ -595,7 +595,10 @@ int Controller::fill_smooth_rows(double min_scale) noexcept {
     if (!(gap > 0.0)) continue;
     const double rate = row_obstacle_rate_[r];
     const double c0 = -A.row(r).dot(v_prev_) - rate;
-    const double hi = -row_hard_lb_[r] - rate;
+    // Within the acceleration bounds c moves by at most reach this cycle: a profile that allows
+    // c0 + reach cannot bind, and the row keeps its hard bound (most rows: one evaluation).
+    const double reach = settings_.acceleration_limit * dt_ * A.row(r).lpNorm<1>();
+    const double hi = std::fmin(-row_hard_lb_[r] - rate, c0 + reach);
     const double lo = std::fmin(hi, c0 - a_c * dt_);
     double used = 0.0;
     for (const double scale : kJerkScales) {
@@ -603,7 +606,7 @@ int Controller::fill_smooth_rows(double min_scale) noexcept {
       const Brake brake{kBrakeShare * scale * settings_.collision_jerk, a_c * 8.0 / 9.0};
       const double c = stoppable_speed(lo, hi, c0, gap, brake, dt_);
       if (c > -kInf) {
-        lbA[r] = -c - rate;
+        if (c < hi) lbA[r] = std::fmax(row_hard_lb_[r], -c - rate);
         used = scale;
         break;
       }

@@ -354,16 +354,16 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 // 1 %. Seed 23 was not used to set any parameter.
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
                          ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.98},
-                                           LoopCase{"scenario1_floor", 5.0, 11, 0.9},
+                                           LoopCase{"scenario1_floor", 5.0, 11, 0.92},
                                            LoopCase{"scenario2_sphere", 15.0, 11, 0.98},
                                            LoopCase{"scenario2_sphere", 5.0, 11, 0.87},
                                            LoopCase{"scenario3_two_arms", 15.0, 11, 0.85},
-                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.7},
+                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.76},
                                            LoopCase{"scenario1_floor", 15.0, 23, 0.98},
-                                           LoopCase{"scenario1_floor", 5.0, 23, 0.87},
+                                           LoopCase{"scenario1_floor", 5.0, 23, 0.89},
                                            LoopCase{"scenario2_sphere", 15.0, 23, 0.98},
-                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.87},
-                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.85},
+                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.89},
+                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.9},
                                            LoopCase{"scenario3_two_arms", 5.0, 23, 0.7}),
                          [](const ::testing::TestParamInfo<LoopCase>& param) {
                            return std::string(param.param.scenario) + "_T" +
