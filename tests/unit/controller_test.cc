@@ -118,8 +118,11 @@ TEST(Controller, BoundsFromPositionVelocityAndAccelerationLimits) {
   EXPECT_NEAR(c2->qp().ub()[4], 1.2218, 1e-12);
 }
 
+// The rows' hard bound (collision_jerk off; with it a row's bound is tighter, never looser: see
+// controller_smooth_test).
 TEST(Controller, EveryPairWithinInfluenceGetsOneDamperRowAndNoOtherRow) {
-  const config::Scenario sc = scenario("scenario2_sphere");
+  config::Scenario sc = scenario("scenario2_sphere");
+  sc.controller.collision_jerk = 0.0;
   auto c = controller(sc);
   c->build();
   const QpProblem& qp = c->qp();
@@ -351,16 +354,16 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 // 1 %. Seed 23 was not used to set any parameter.
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
                          ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.98},
-                                           LoopCase{"scenario1_floor", 5.0, 11, 0.9},
+                                           LoopCase{"scenario1_floor", 5.0, 11, 0.92},
                                            LoopCase{"scenario2_sphere", 15.0, 11, 0.98},
                                            LoopCase{"scenario2_sphere", 5.0, 11, 0.87},
                                            LoopCase{"scenario3_two_arms", 15.0, 11, 0.85},
-                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.7},
+                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.76},
                                            LoopCase{"scenario1_floor", 15.0, 23, 0.98},
-                                           LoopCase{"scenario1_floor", 5.0, 23, 0.87},
+                                           LoopCase{"scenario1_floor", 5.0, 23, 0.89},
                                            LoopCase{"scenario2_sphere", 15.0, 23, 0.98},
-                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.87},
-                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.85},
+                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.89},
+                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.9},
                                            LoopCase{"scenario3_two_arms", 5.0, 23, 0.7}),
                          [](const ::testing::TestParamInfo<LoopCase>& param) {
                            return std::string(param.param.scenario) + "_T" +
