@@ -117,27 +117,9 @@ void PoseTrajectory::start_segment(const Eigen::Isometry3d& from) noexcept {
   r0_ = from.linear();
   dp_ = w.position - p0_;
   dw_ = so3_log(r0_.transpose() * w.orientation.toRotationMatrix());
-  offset_p_ = last_.position - p0_;
-  offset_w_ = so3_log(last_.rotation * r0_.transpose());
   t_ = 0.0;
   segment_started_ = true;
   ++segments_started_;
-}
-
-// The fading offset: (1 - b) offset_p_ added to the position, exp((1 - b) offset_w_) applied to
-// the rotation on the world side, b the quintic over kOffsetFade; the velocities get its rate.
-void PoseTrajectory::add_offset(double duration) noexcept {
-  const double fade = std::fmin(kOffsetFade, duration);
-  if (t_ >= fade) return;
-  double b = 0.0;
-  double db = 0.0;
-  time_scaling(Profile::kQuintic, t_ / fade, b, db);
-  db /= fade;
-  const Eigen::Matrix3d r = so3_exp((1.0 - b) * offset_w_);
-  last_.position += (1.0 - b) * offset_p_;
-  last_.linear_velocity -= db * offset_p_;
-  last_.rotation = r * last_.rotation;
-  last_.angular_velocity = r * last_.angular_velocity - db * offset_w_;
 }
 
 void PoseTrajectory::step(double dt, const Eigen::Isometry3d& current, PoseSample& out) noexcept {
@@ -162,7 +144,6 @@ void PoseTrajectory::step(double dt, const Eigen::Isometry3d& current, PoseSampl
   last_.linear_velocity = (ds / duration) * dp_;
   // The rotation turns about the fixed axis dw_ of the start frame: world rate R0 dw s'.
   last_.angular_velocity = r0_ * dw_ * (ds / duration);
-  add_offset(duration);
   if (done) {  // goal reached: zero terminal velocity, next waypoint at the next step
     last_.linear_velocity.setZero();
     last_.angular_velocity.setZero();

@@ -1,7 +1,5 @@
 // Task-space waypoint trajectories of one end effector: a fixed-capacity queue of waypoints,
 // each a segment from the pose held when it starts to its goal, with zero terminal velocity.
-// A segment's path starts where the arm is; the desired pose starts where the last one was and
-// fades onto the path, so the pose error (and the feedback on it) does not jump at a switch.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -53,9 +51,6 @@ class PoseTrajectory {
  public:
   static constexpr int kCapacity = 64;         // queued waypoints, including the active one
   static constexpr double kMaxDuration = 1e6;  // [s]
-  // The last desired pose's offset from the arm fades out over this much of a new segment (a
-  // quintic blend; the whole segment when it is shorter) [s].
-  static constexpr double kOffsetFade = 0.5;
 
   explicit PoseTrajectory(Profile profile = Profile::kQuintic) noexcept : profile_(profile) {}
 
@@ -69,10 +64,9 @@ class PoseTrajectory {
   // Queues (or, with replace, starts at once) a waypoint. Nothing changes on error.
   WaypointError push(const Waypoint& waypoint) noexcept;
 
-  // Advances by dt [s] and writes the desired motion. `current` is the pose a segment's path starts
-  // from when it becomes active (the arm's reference pose: where the arm really is, even if it
-  // could not reach the previous goal); the desired pose fades onto that path from the last one
-  // over kOffsetFade.
+  // Advances by dt [s] and writes the desired motion. `current` is the pose a segment starts from
+  // when it becomes active (the arm's reference pose: where the arm really is, even if it could
+  // not reach the previous goal).
   void step(double dt, const Eigen::Isometry3d& current, PoseSample& out) noexcept;
 
   int queued() const noexcept { return count_; }  // waypoints held, including the active one
@@ -91,7 +85,6 @@ class PoseTrajectory {
 
  private:
   void start_segment(const Eigen::Isometry3d& from) noexcept;
-  void add_offset(double duration) noexcept;  // to last_, at t_ into a segment of duration
   void pop() noexcept;
 
   std::array<Waypoint, kCapacity> queue_{};  // ring buffer
@@ -100,10 +93,6 @@ class PoseTrajectory {
   Eigen::Matrix3d r0_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d dp_ = Eigen::Vector3d::Zero();  // goal - start [m]
   Eigen::Vector3d dw_ = Eigen::Vector3d::Zero();  // log(R0' R1), in the start frame [rad]
-  // The last desired pose at the start, relative to the path: position [m], world rotation
-  // log(R_last R0') [rad]; they fade out over kOffsetFade.
-  Eigen::Vector3d offset_p_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d offset_w_ = Eigen::Vector3d::Zero();
   PoseSample last_;
   double t_ = 0.0;  // time into the active segment [s]
   std::int64_t segments_started_ = 0;

@@ -139,56 +139,15 @@ TEST(PoseTrajectory, AppendStartsFromWhereTheArmIsWhenItBegins) {
   const Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   traj.reset(pose({0, 0, 0}, q));
   traj.push(waypoint({1, 0, 0}, q, 0.5));
-  traj.push(waypoint({1, 1, 0}, q, 2.0));
+  traj.push(waypoint({1, 1, 0}, q, 0.5));
   EXPECT_EQ(traj.queued(), 2);
   PoseSample s;
   for (int k = 0; k < 500; ++k) traj.step(dt, pose({0, 0, 0}, q), s);
   EXPECT_EQ(traj.queued(), 1);
-  // The arm got stuck at (0.5, 0, 0): the second segment's path starts there, not at (1, 0, 0);
-  // the desired pose goes on from (1, 0, 0) and is on that path after kOffsetFade.
+  // The arm got stuck at (0.5, 0, 0): the second segment starts there, not at (1, 0, 0).
   traj.step(dt, pose({0.5, 0, 0}, q), s);
-  EXPECT_NEAR(s.position.x(), 1.0, 1e-6);
-  const int fade = static_cast<int>(std::lround(PoseTrajectory::kOffsetFade / dt));
-  for (int k = 1; k < fade; ++k) traj.step(dt, pose({0.5, 0, 0}, q), s);
+  EXPECT_NEAR(s.position.x(), 0.5, 1e-6);
   EXPECT_GT(s.position.y(), 0.0);
-  EXPECT_NEAR(s.position.x() - 0.5, 0.5 * s.position.y(), 1e-9);
-}
-
-// A segment that starts away from the last desired pose (position and rotation): the desired pose
-// does not jump at the switch, and its twist stays the derivative of its pose through the fade.
-TEST(PoseTrajectory, OffsetFadesWithConsistentTwist) {
-  const double dt = 1e-3;
-  PoseTrajectory traj(Profile::kQuintic);
-  const Eigen::Quaterniond q0 = Eigen::Quaterniond::Identity();
-  const Eigen::Quaterniond q1(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 2, 0).normalized()));
-  const Eigen::Quaterniond stuck_q(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()));
-  const Eigen::Isometry3d stuck = pose({0.2, -0.1, 0.05}, stuck_q);
-  traj.reset(pose({0, 0, 0}, q0));
-  traj.push(waypoint({0.3, 0, 0}, q0, 0.2));
-  traj.push(waypoint({0.5, 0.4, 0.2}, q1, 1.0));
-  PoseSample prev, now;
-  for (int k = 0; k < 200; ++k) traj.step(dt, stuck, prev);
-  double max_jump = 0, max_lin_err = 0, max_ang_err = 0;
-  for (int k = 0; k < 1000; ++k) {
-    traj.step(dt, stuck, now);
-    const Eigen::Vector3d v_fd = (now.position - prev.position) / dt;
-    const Eigen::Vector3d w_fd = so3_log(now.rotation * prev.rotation.transpose()) / dt;
-    if (k == 0) {
-      max_jump = std::max((now.position - prev.position).norm(), w_fd.norm() * dt);
-    } else {
-      max_lin_err =
-          std::max(max_lin_err, (v_fd - 0.5 * (now.linear_velocity + prev.linear_velocity)).norm());
-      max_ang_err = std::max(max_ang_err,
-                             (w_fd - 0.5 * (now.angular_velocity + prev.angular_velocity)).norm());
-    }
-    prev = now;
-  }
-  EXPECT_LT(max_jump, 1e-6);  // the paths' starts are 0.1 m and 0.3 rad apart
-  // Second-order difference error of the faster fade; a wrong rate would be off by ~1 m/s, rad/s.
-  EXPECT_LT(max_lin_err, 1e-4);
-  EXPECT_LT(max_ang_err, 1e-4);
-  EXPECT_LT((now.position - Eigen::Vector3d(0.5, 0.4, 0.2)).norm(), 1e-12);
-  EXPECT_LT(so3_log(now.rotation * q1.toRotationMatrix().transpose()).norm(), 1e-9);
 }
 
 TEST(PoseTrajectory, ReplaceDropsTheQueue) {
