@@ -41,14 +41,15 @@ if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
 endif()
 
 # Fuzz (tests/process/fuzz_driver.cc): during a closed-loop lockstep run of the two-arm scenario
-# with waypoints queued, a burst of bad packets (random, cut, other fingerprints, fragmented,
-# wrong counts and lengths, NaN, flipped bytes) on every channel the sim and the daemon read; the
-# driver checks that both go on, count every refusal by code and stay within their memory.
+# (with its obstacle set) with waypoints queued, a burst of bad packets (random, cut, other
+# fingerprints, fragmented, wrong counts and lengths, NaN, flipped bytes; OBSTACLE SETs too, and
+# valid SETs far away) on every channel the sim and the daemon read; the driver checks that both
+# go on, count every refusal by code, take the valid SETs and stay within their memory.
 if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
   add_executable(fuzz_driver fuzz_driver.cc)
   target_link_libraries(fuzz_driver PRIVATE ikinqp_protocol ikinqp_tools ikinqp_common
     ikinqp_lcmtypes ikinqp_warnings)
-  set(fuzz_config ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms.yaml)
+  set(fuzz_config ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms_sets.yaml)
   set(fuzz_sim_log ${CMAKE_CURRENT_BINARY_DIR}/fuzz_sim.stderr)
   add_test(NAME process.fuzz
     COMMAND ${IKINQP_NETNS_RUN} --timeout 110

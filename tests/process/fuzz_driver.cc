@@ -3,15 +3,21 @@
 // packets on every channel they read (STATE, WAYPOINT, OBSTACLE: the daemon; COMMAND, OBSTACLE:
 // the sim): random bytes, cuts, other fingerprints, fragmented messages of 64 KB and more, counts
 // of -1 / 2^31-1 / 1e7, string lengths 0 / -1 / -100 / huge, NaN and out-of-range fields, flipped
-// bytes. Nothing sent may act: every packet is checked first with the protocol's own Decoder and
-// sent only if refused, except STATE of another sender (the daemon refuses a second publisher) and
-// MOVE/REMOVE/ATTACH/DETACH of an id nobody added (refused by both receivers).
+// bytes. Half the OBSTACLE packets are SETs (the scenario needs an obstacle set), mutated so and
+// more: array counts that disagree, more primitives than obstacle_set_capacity, bad quaternions,
+// an unknown set. Nothing sent may act: every packet is checked first with the protocol's own
+// Decoder and sent only if refused, except STATE of another sender (the daemon refuses a second
+// publisher), MOVE/REMOVE/ATTACH/DETACH of an id nobody added (refused by both receivers) and
+// valid SETs of a few spheres far above the cell (taken by both; the last one, after the burst,
+// empties the set).
 //   fuzz_driver SCENARIO.yaml LCM_URL SIM_STDERR_FILE
 // Passes when neither process died nor stalled (STATUS cycles and STATE steps go on), STATUS
 // counted every packet sent to the daemon under the code expected for it (short only by what the
-// kernel dropped: /proc/net/snmp RcvbufErrors), the sim printed its refusals of COMMAND and
-// OBSTACLE (and, when STATE carries them, counted each), both stayed within 50 MB of their memory,
-// the sim saw no contact and no STATE joint left its URDF limits. Exit 0, or 1 saying why.
+// kernel dropped: /proc/net/snmp RcvbufErrors; so no valid SET refused), the sim printed its
+// refusals of COMMAND and OBSTACLE (and, when STATE carries them, counted each) and mirrored the
+// valid SETs (its line per set size change: sizes of 1 or more, and 0 last), both stayed within
+// 50 MB of their memory, the sim saw no contact and no STATE joint left its URDF limits. Exit 0,
+// or 1 saying why.
 #include <signal.h>
 #include <lcm/lcm-cpp.hpp>
 
@@ -49,6 +55,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::int64_t kFuzzSender = 0x0f022e2;  // our STATE publisher id: never the sim's
 constexpr std::int32_t kUnusedId = 900000;       // obstacle ids nobody adds
 constexpr double kMaxGrowth = 50e6;              // [bytes] of VmRSS / VmHWM
+constexpr int kSetSpheres = 6;                   // primitives of a valid SET: 1 .. this
 
 enum Channel { kState, kCommand, kWaypoint, kObstacle, kChannels };
 const char* const kChannelNames[] = {"STATE", "COMMAND", "WAYPOINT", "OBSTACLE"};
@@ -73,6 +80,24 @@ Bytes encode(const Message& m) {
   const int n = m.encode(b.data(), 0, static_cast<int>(b.size()));
   b.resize(static_cast<std::size_t>(std::max(0, n)));
   return b;
+}
+
+// SET 0 of `n` spheres in a row far above the cell, as the fuzz ADD: a SET taken touches nothing.
+ikinqp::obstacle_t far_set(std::int64_t utime, int n) {
+  ikinqp::obstacle_t m{};
+  m.utime = utime;
+  m.action = ikinqp::obstacle_t::SET;
+  m.orientation[0] = 1.0;
+  m.num_primitives = n;
+  m.shapes.assign(static_cast<std::size_t>(n), ikinqp::obstacle_t::SPHERE);
+  for (int i = 0; i < n; ++i) {
+    m.positions.insert(m.positions.end(), {0.3 * i, 0.0, 15.0});
+    m.orientations.insert(m.orientations.end(), {1.0, 0.0, 0.0, 0.0});
+    m.sizes.insert(m.sizes.end(), {0.1, 0.1, 0.1});
+  }
+  m.num_position_values = m.num_size_values = 3 * n;
+  m.num_orientation_values = 4 * n;
+  return m;
 }
 void put_i32(Bytes& b, std::size_t at, std::int32_t v) {
   for (int i = 0; i < 4; ++i) {
@@ -144,7 +169,7 @@ struct Watch {
   std::vector<std::int64_t> sim_counts;  // from STATE, when it carries them
   bool sim_counted = false;
 
-  explicit Watch(const ikinqp::config::Scenario& sc) : decoder(ikinqp::protocol::arm_infos(sc)) {}
+  explicit Watch(const ikinqp::config::Scenario& sc) : decoder(sc) {}
 
   // Raw: the fuzz STATE reaches us too. The scan makes lcm-gen's decode safe.
   void on_state(const lcm::ReceiveBuffer* rb, const std::string&) {
@@ -219,7 +244,7 @@ struct Packet {
 class Fuzzer {
  public:
   Fuzzer(const ikinqp::config::Scenario& sc, const ikinqp::state_t& sim_state)
-      : sc_(sc), decoder_(ikinqp::protocol::arm_infos(sc)), rng_(20260611) {
+      : sc_(sc), decoder_(sc), rng_(20260611) {
     state_ = sim_state;
     state_.sender = kFuzzSender;
     command_.utime = sim_state.utime;
@@ -252,6 +277,8 @@ class Fuzzer {
     obstacle_.size[0] = obstacle_.size[1] = obstacle_.size[2] = 0.1;
     obstacle_.arm = sc.arms.front().name;
     obstacle_.link = "Bracelet_Link";
+    set_ = far_set(sim_state.utime, kSetSpheres);
+    set_capacity_ = sc.controller.obstacle_set_capacity;
   }
 
   // A STATE of this sender, valid: the daemon must refuse it as a second publisher.
@@ -260,6 +287,7 @@ class Fuzzer {
   }
 
   Packet next(Channel c) {
+    set_mode_ = c == kObstacle && pick(2) == 0;
     const int kind = pick(14);
     switch (kind) {
       case 0:
@@ -278,6 +306,7 @@ class Fuzzer {
       case 7:
         return semantic(c);
       case 8:
+        if (set_mode_) return valid_set();
         return c == kState ? other_sender() : non_finite(c);
       default:
         return flipped(c);
@@ -314,6 +343,7 @@ class Fuzzer {
         const bool harmless = o.action == A::kMove || o.action == A::kRemove ||
                               o.action == A::kAttach || o.action == A::kDetach;
         if (harmless && o.id >= kUnusedId) return code(Refusal::kUnknownId);
+        if (o.action == A::kSet && p.intended == code(Refusal::kNone)) return code(Refusal::kNone);
         return std::nullopt;
       }
     }
@@ -335,8 +365,14 @@ class Fuzzer {
       case kWaypoint:
         return encode(waypoint_);
       default:
-        return encode(obstacle_);
+        return encode(set_mode_ ? set_ : obstacle_);
     }
+  }
+
+  // A SET of a few far spheres: taken by both receivers (code kNone).
+  Packet valid_set() {
+    return {kObstacle, encode(far_set(set_.utime, 1 + pick(kSetSpheres))), code(Refusal::kNone),
+            "valid SET"};
   }
 
   Packet random_bytes(Channel c) {
@@ -378,11 +414,37 @@ class Fuzzer {
       case kWaypoint:
         return 8 + 16;
       default:
-        return 8 + 8 + 4 + 2 + 13 * 8 + (pick_link_ ? 4 + obstacle_.arm.size() + 1 : 0);
+        return 8 + 8 + 4 + 2 + 13 * 8 + (pick_link_ ? 4 + obstacle().arm.size() + 1 : 0);
     }
   }
 
+  const ikinqp::obstacle_t& obstacle() const { return set_mode_ ? set_ : obstacle_; }
+  // SET: num_primitives after the two strings, then each array after its count.
+  std::size_t set_count_at(int array) const {
+    const auto n = static_cast<std::size_t>(set_.num_primitives);
+    const std::size_t sizes[] = {n, 3 * 8 * n, 4 * 8 * n};
+    std::size_t at = first_string(kObstacle) + 4 + set_.arm.size() + 1 + 4 + set_.link.size() + 1;
+    for (int a = 0; a < array; ++a) at += 4 + sizes[a];
+    return at;
+  }
+  // num_primitives beyond 0 .. obstacle_set_capacity, or an array count disagreeing with it.
+  Packet set_counts() {
+    Bytes b = valid(kObstacle);
+    const bool primitives = pick(2) == 0;
+    pick_link_ = false;
+    if (primitives) {
+      put_i32(b, set_count_at(0),
+              one_of<std::int32_t>({-1, INT_MAX, 10000000, INT_MIN, set_capacity_ + 1}));
+      return {kObstacle, b, code(Refusal::kTooLarge), "SET count"};
+    }
+    const int array = 1 + pick(3);  // positions, orientations, sizes: 3n, 4n, 3n values
+    const std::int32_t want = (array == 2 ? 4 : 3) * set_.num_primitives;
+    put_i32(b, set_count_at(array), one_of<std::int32_t>({want - 1, want + 1, 0, -1, INT_MAX}));
+    return {kObstacle, b, code(Refusal::kUndecodable), "SET array count"};
+  }
+
   Packet counts(Channel c) {
+    if (set_mode_) return set_counts();
     if (c == kWaypoint || c == kObstacle) return string_length(c);  // no counts in these
     Bytes b = valid(c);
     const std::int32_t n = one_of<std::int32_t>({-1, INT_MAX, 10000000, INT_MIN});
@@ -431,7 +493,11 @@ class Fuzzer {
         return {c, encode(m), code(Refusal::kTooLarge), "oversized"};
       }
       default: {
-        ikinqp::obstacle_t m = obstacle_;
+        if (set_mode_ && pick(2) == 0) {
+          const ikinqp::obstacle_t m = far_set(set_.utime, set_capacity_ + 1 + pick(100));
+          return {c, encode(m), code(Refusal::kTooLarge), "SET beyond capacity"};
+        }
+        ikinqp::obstacle_t m = obstacle();
         m.link = big;
         return {c, encode(m), code(Refusal::kTooLarge), "oversized"};
       }
@@ -456,6 +522,7 @@ class Fuzzer {
         return {c, encode(m), code(Refusal::kNonFinite), "NaN"};
       }
       default: {
+        if (set_mode_) return set_non_finite();
         ikinqp::obstacle_t m = obstacle_;
         m.size[0] = kNaN;
         return {c, encode(m), code(Refusal::kNonFinite), "NaN"};
@@ -463,8 +530,39 @@ class Fuzzer {
     }
   }
 
+  // A NaN in one primitive's position, orientation or radius, or in the set's velocity.
+  Packet set_non_finite() {
+    ikinqp::obstacle_t m = set_;
+    const auto i = static_cast<std::size_t>(pick(m.num_primitives));
+    const int k = pick(4);
+    if (k == 0) m.positions[3 * i + static_cast<std::size_t>(pick(3))] = kNaN;
+    if (k == 1) m.orientations[4 * i + static_cast<std::size_t>(pick(4))] = kNaN;
+    if (k == 2) m.sizes[3 * i] = kNaN;
+    if (k == 3) m.velocity[1] = kNaN;
+    return {kObstacle, encode(m), code(Refusal::kNonFinite), "SET NaN"};
+  }
+  // One primitive wrong, or the set: as the single obstacles' rules, plus a set nobody has.
+  Packet set_semantic() {
+    ikinqp::obstacle_t m = set_;
+    const auto i = static_cast<std::size_t>(pick(m.num_primitives));
+    const int k = pick(7);
+    if (k == 0) m.orientations[4 * i] = 1.01;
+    if (k == 1) m.orientations[4 * i] = 0.0;  // (0, 0, 0, 0)
+    if (k == 2) m.shapes[i] = 9;
+    if (k == 3) m.sizes[3 * i] = 0.0;
+    if (k == 4) m.positions[3 * i] = 30.0;
+    if (k == 5) m.velocity[0] = 11.0;
+    if (k == 6) m.id = sc_.controller.obstacle_sets + pick(1000);
+    const int want[] = {code(Refusal::kNonUnitQuaternion), code(Refusal::kNonUnitQuaternion),
+                        code(Refusal::kUnknownEnum),       code(Refusal::kBadSize),
+                        code(Refusal::kOutOfRange),        code(Refusal::kOutOfRange),
+                        code(Refusal::kUnknownId)};
+    return {kObstacle, encode(m), want[k], "SET bad field"};
+  }
+
   Packet semantic(Channel c) {
     using O = ikinqp::obstacle_t;
+    if (set_mode_) return set_semantic();
     switch (c) {
       case kState: {
         ikinqp::state_t s = state_;
@@ -525,6 +623,9 @@ class Fuzzer {
   ikinqp::command_t command_{};
   ikinqp::waypoint_t waypoint_{};
   ikinqp::obstacle_t obstacle_{};
+  ikinqp::obstacle_t set_{};
+  int set_capacity_ = 0;   // primitives per set (the scenario's)
+  bool set_mode_ = false;  // this OBSTACLE packet is a SET
   bool pick_link_ = false;
 };
 
@@ -556,14 +657,15 @@ struct Sender {
   const ikinqp::config::LcmConfig& channels;
   std::map<int, long> daemon, sim;  // code -> packets sent that earn it
   std::map<std::string, long> kinds;
-  long sent = 0;
+  long sent = 0, taken = 0;  // taken: valid SETs (code kNone)
 
   void send(const Packet& p, int code) {
     const std::string* name[] = {&channels.state_channel, &channels.command_channel,
                                  &channels.waypoint_channel, &channels.obstacle_channel};
     lcm.publish(*name[p.channel], p.bytes.data(), static_cast<unsigned>(p.bytes.size()));
-    if (daemon_reads(p.channel)) ++daemon[code];
-    if (sim_reads(p.channel)) ++sim[code];
+    if (code == 0) ++taken;
+    if (code != 0 && daemon_reads(p.channel)) ++daemon[code];
+    if (code != 0 && sim_reads(p.channel)) ++sim[code];
     ++kinds[std::string(kChannelNames[p.channel]) + " " + p.kind];
     ++sent;
   }
@@ -625,15 +727,27 @@ void check_counts(const char* who, const std::map<int, long>& sent,
 void check_sim_log(const std::string& path, const ikinqp::config::LcmConfig& channels,
                    std::vector<std::string>& failures) {
   std::ifstream log(path);
-  long command = 0, obstacle = 0;
+  long command = 0, obstacle = 0, mirrored = 0;
+  int last_size = -1;  // of set 0, as the sim's last "obstacle set 0: N primitives mirrored"
+  const std::string set_line = "obstacle set 0: ";
   for (std::string line; std::getline(log, line);) {
     if (line.find("refused " + channels.command_channel) != std::string::npos) ++command;
     if (line.find("refused " + channels.obstacle_channel) != std::string::npos) ++obstacle;
+    const std::size_t at = line.find(set_line);
+    if (at != std::string::npos && line.find("primitives mirrored") != std::string::npos) {
+      last_size = std::atoi(line.c_str() + at + set_line.size());
+      mirrored += last_size > 0;
+    }
   }
-  std::printf("fuzz_driver: sim stderr: %ld COMMAND and %ld OBSTACLE refusal lines\n", command,
-              obstacle);
+  std::printf(
+      "fuzz_driver: sim stderr: %ld COMMAND and %ld OBSTACLE refusal lines, %ld set sizes "
+      "mirrored, the last %d\n",
+      command, obstacle, mirrored, last_size);
   if (command < 20 || obstacle < 20) {
     failures.push_back("the sim did not print its refusals of COMMAND and OBSTACLE");
+  }
+  if (mirrored < 2 || last_size != 0) {
+    failures.push_back("the sim did not mirror the valid SETs and then the empty one");
   }
 }
 
@@ -692,7 +806,11 @@ int run(const ikinqp::config::Scenario& sc, const std::string& url, const std::s
   }
   out.forget_counts();  // these are in the snapshot
   const Snapshot s0 = snapshot(w, sim_pid, daemon_pid);
-  const int mismatches = burst(lcm, fuzz, out, 1000);
+  int mismatches = burst(lcm, fuzz, out, 1000);
+  const Packet empty{kObstacle, encode(far_set(w.state->utime, 0)), code(Refusal::kNone),
+                     "empty SET"};
+  if (fuzz.expected(empty) != code(Refusal::kNone)) ++mismatches;
+  out.send(empty, code(Refusal::kNone));  // last: the sim's log must end on set 0 empty
   const Snapshot s1 = snapshot(w, sim_pid, daemon_pid);
   // Let the counts settle (the receive threads drain their sockets), and the loop go on.
   spin(lcm, 5.0, [&] {
@@ -706,7 +824,7 @@ int run(const ikinqp::config::Scenario& sc, const std::string& url, const std::s
   pause(lcm, 1.0);
   const Snapshot s2 = snapshot(w, sim_pid, daemon_pid);
 
-  std::printf("fuzz_driver: %ld packets sent; kinds:", out.sent);
+  std::printf("fuzz_driver: %ld packets sent (%ld valid SETs); kinds:", out.sent, out.taken);
   for (const auto& [k, n] : out.kinds) std::printf(" %s %ld,", k.c_str(), n);
   std::printf("\nfuzz_driver: udp drops %ld\n", s2.drops - s0.drops);
   std::vector<std::string> failures;
