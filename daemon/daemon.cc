@@ -74,6 +74,8 @@ Daemon::Daemon(const config::Scenario& scenario, const Options& options)
   const auto slots = static_cast<std::size_t>(std::max(0, scenario_.controller.obstacle_capacity));
   obstacle_ids_.assign(slots, ObstacleId{});
   slot_moved_.assign(slots, false);
+  set_moved_.assign(static_cast<std::size_t>(std::max(0, scenario_.controller.obstacle_sets)),
+                    false);
   last_obstacle_jump_.reserve(kStringCapacity);
 
   command_.utime = 0;
@@ -242,7 +244,9 @@ void Daemon::apply_set(const ObstacleInput& o, std::span<Shape> shapes) noexcept
   for (Shape& s : shapes) s.pose.translation() += lead;
   const ObstacleStatus result =
       controller_->collision_world().set_obstacle_set(o.id, shapes, o.velocity);
-  if (result != ObstacleStatus::kOk) {
+  if (result == ObstacleStatus::kOk) {
+    set_moved_[static_cast<std::size_t>(o.id)] = true;
+  } else {
     Rejection why;
     protocol::refuse(why,
                      result == ObstacleStatus::kBadSet ? protocol::Refusal::kUnknownId
@@ -390,13 +394,15 @@ void Daemon::update() noexcept {
 void Daemon::note_obstacle_jumps() noexcept {
   const CollisionWorld& world = controller_->collision_world();
   const double d_buff = controller_->settings().d_buff;
-  int worst = -1;  // the deepest pair an obstacle update took below d_buff this cycle
+  int worst = -1;  // the deepest pair an obstacle update (ADD, MOVE, SET) took below d_buff
   for (int k = 0; k < world.num_pairs(); ++k) {
     const PairState& p = world.pair(k);
     const double d = p.distance;
     const double last = p.previous_distance;  // +inf: not near at the last cycle
     const auto moved = [&](const BodyRef& b) {
-      return b.kind == BodyKind::kObstacle && slot_moved_[static_cast<std::size_t>(b.index)];
+      const auto i = static_cast<std::size_t>(b.index);
+      return (b.kind == BodyKind::kObstacle && slot_moved_[i]) ||
+             (b.kind == BodyKind::kObstacleSet && set_moved_[i]);
     };
     if (d < d_buff && !(last < d_buff) && (moved(p.body_a) || moved(p.body_b)) &&
         (worst < 0 || d < world.pair(worst).distance)) {
@@ -408,6 +414,7 @@ void Daemon::note_obstacle_jumps() noexcept {
     pair_name(worst, last_obstacle_jump_);
   }
   std::fill(slot_moved_.begin(), slot_moved_.end(), false);
+  std::fill(set_moved_.begin(), set_moved_.end(), false);
 }
 
 void Daemon::pair_name(int k, std::string& out) const noexcept {

@@ -124,6 +124,7 @@ class Daemon {
   Eigen::VectorXd q_measured_;
   std::vector<ObstacleId> obstacle_ids_;  // by slot
   std::vector<bool> slot_moved_;          // by slot: an ADD/MOVE applied since the last cycle
+  std::vector<bool> set_moved_;           // by set: a SET applied since the last cycle
   std::int64_t obstacle_jumps_ = 0;
   std::string last_obstacle_jump_;
 

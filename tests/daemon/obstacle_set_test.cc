@@ -1,7 +1,10 @@
 // OBSTACLE SET in the daemon: a set is applied whole at the read() of a cycle, a refused one
-// changes nothing, sets and single obstacles coexist, CLEAR empties both, and at most
-// kSetBuffers sets wait between two cycles (the next is refused as queue full).
+// changes nothing, sets and single obstacles coexist, CLEAR empties both, at most kSetBuffers
+// sets wait between two cycles (the next is refused as queue full), and a SET that puts a
+// primitive within d_buff of a link in one step is an obstacle jump in STATUS.
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include <ikinqp/obstacle_t.hpp>
 #include <ikinqp/state_t.hpp>
@@ -10,6 +13,7 @@
 
 #include "daemon.h"
 #include "daemon_test_util.h"
+#include "ikinqp/kinematics.h"
 #include "ikinqp_common/scenario.h"
 #include "ikinqp_protocol/refusal.h"
 
@@ -148,6 +152,32 @@ TEST_F(DaemonObstacleSet, SetsBeyondTheBuffersBetweenTwoCyclesAreRefusedAsQueueF
   send(far_set(0, 1));  // the buffers are free again
   cycle();
   EXPECT_EQ(world().obstacle_set_size(0), 1);
+}
+
+TEST_F(DaemonObstacleSet, ASetOntoALinkIsAnObstacleJumpNamedByItsPrimitive) {
+  const config::ArmConfig& arm = sc_.arms.front();
+  const ArmModel model = ArmModel::from_urdf(arm.urdf_xml, arm.root_link, arm.tip_link, arm.base);
+  ArmData data(model);
+  forward_kinematics(model, Eigen::Map<const Eigen::VectorXd>(arm.q_init.data(), model.dof()),
+                     data);
+  const Eigen::Vector3d tip = tip_pose(model, data).translation();
+  // Primitive 1 of set 1: 12 cm beside the resting tip, then onto it in one SET.
+  ikinqp::obstacle_t set = far_set(1, 3, 0.0, 0.03);
+  const auto put = [&](double dx) {
+    set.positions[3] = tip.x() + dx, set.positions[4] = tip.y(), set.positions[5] = tip.z();
+    send(set);
+    cycle();
+  };
+  for (int c = 0; c < 5; ++c) put(0.12);
+  EXPECT_EQ(d_.status().obstacle_jumps, 0);
+  put(0.0);
+  EXPECT_EQ(d_.status().obstacle_jumps, 1);  // one SET, however many pairs it took in
+  EXPECT_NE(d_.status().last_obstacle_jump.find("|obstacle_set/1#1"), std::string::npos)
+      << d_.status().last_obstacle_jump;
+  EXPECT_NE(d_.status().min_pair.find("|obstacle_set/1#1"), std::string::npos)
+      << d_.status().min_pair;
+  for (int c = 0; c < 5; ++c) put(0.0);  // the same frame again: staying inside is no new jump
+  EXPECT_EQ(d_.status().obstacle_jumps, 1);
 }
 
 }  // namespace
