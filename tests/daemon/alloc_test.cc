@@ -97,7 +97,7 @@ TEST(DaemonCycle, DoesNotAllocate) {
   set.orientation[0] = 1.0;
   set.velocity[2] = 0.01;
   const auto fill_set = [&set](int n, int c) {
-    set.shapes.assign(static_cast<std::size_t>(n), ikinqp::obstacle_t::SPHERE);
+    set.shapes.assign(static_cast<std::size_t>(n), std::int8_t{ikinqp::obstacle_t::SPHERE});
     set.positions.clear(), set.orientations.clear(), set.sizes.clear();
     for (int i = 0; i < n; ++i) {
       set.positions.insert(set.positions.end(), {0.7, -0.3 + 0.01 * i, 0.3 + 1e-5 * c});

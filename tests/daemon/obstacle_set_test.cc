@@ -32,7 +32,7 @@ ikinqp::obstacle_t far_set(int id, int n, double y0 = 0.0, double r = 0.01) {
   m.action = ikinqp::obstacle_t::SET;
   m.orientation[0] = 1.0;
   for (int i = 0; i < n; ++i) {
-    m.shapes.push_back(ikinqp::obstacle_t::SPHERE);
+    m.shapes.push_back(std::int8_t{ikinqp::obstacle_t::SPHERE});
     m.positions.insert(m.positions.end(), {2.0, y0 + 0.01 * i, 0.5});
     m.orientations.insert(m.orientations.end(), {1.0, 0.0, 0.0, 0.0});
     m.sizes.insert(m.sizes.end(), {r, 0.0, 0.0});

@@ -89,7 +89,7 @@ ikinqp::obstacle_t far_set(std::int64_t utime, int n) {
   m.action = ikinqp::obstacle_t::SET;
   m.orientation[0] = 1.0;
   m.num_primitives = n;
-  m.shapes.assign(static_cast<std::size_t>(n), ikinqp::obstacle_t::SPHERE);
+  m.shapes.assign(static_cast<std::size_t>(n), std::int8_t{ikinqp::obstacle_t::SPHERE});
   for (int i = 0; i < n; ++i) {
     m.positions.insert(m.positions.end(), {0.3 * i, 0.0, 15.0});
     m.orientations.insert(m.orientations.end(), {1.0, 0.0, 0.0, 0.0});
