@@ -57,7 +57,7 @@ class SpscRing {
 // the ring value it pushes (commit() once that push succeeded); the consumer reads at(index) and
 // release()s it (and every earlier one) when done.
 template <typename T>
-class SpscBuffers {
+class SpscBuffers {  // NOLINT(clang-analyzer-optin.performance.Padding): tail_ on its own line
  public:
   SpscBuffers(std::size_t count, std::size_t size) : buffers_(count, std::vector<T>(size)) {}
 
