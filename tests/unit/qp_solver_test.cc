@@ -609,11 +609,16 @@ TEST(QpSolver, DegenerateProblemsDoNotCycle) {
   }
 }
 
-TEST(QpSolver, IterationAndTimeCapsAreReported) {
-  std::mt19937 rng(5);
+// 10 variables, 30 rows, every bound and row finite: solves take several steps.
+QpProblem capped_problem(unsigned seed) {
+  std::mt19937 rng(seed);
   ProblemOptions options;
   options.free_fraction = 0.0;
-  const QpProblem p = random_problem(rng, 10, 30, options);
+  return random_problem(rng, 10, 30, options);
+}
+
+TEST(QpSolver, IterationAndTimeCapsAreReported) {
+  const QpProblem p = capped_problem(5);
   QpSolver reference(10, 30, untimed());
   ASSERT_EQ(reference.solve(p), QpStatus::kOptimal);
   ASSERT_GT(reference.result().nwsr, 1);
@@ -637,10 +642,7 @@ TEST(QpSolver, IterationAndTimeCapsAreReported) {
 // whatever the clock, and the same cap gives the same iterate; a cap past the last step changes
 // nothing.
 TEST(QpSolver, ReplayedTimeCapStopsAtTheGivenStep) {
-  std::mt19937 rng(11);
-  ProblemOptions options;
-  options.free_fraction = 0.0;
-  const QpProblem p = random_problem(rng, 10, 30, options);
+  const QpProblem p = capped_problem(11);
   QpSolver full(10, 30, untimed());
   ASSERT_EQ(full.solve(p), QpStatus::kOptimal);
   const int steps = full.result().steps;
