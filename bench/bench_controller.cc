@@ -61,9 +61,10 @@ void run_cycles(benchmark::State& state, const std::string& name, bool paper) {
   std::vector<double> solve;  // the QP solves of each cycle
   cycle.reserve(200000);
   solve.reserve(200000);
-  double nwsr = 0, nac = 0, rows = 0, checked = 0;
+  double nwsr = 0, nac = 0, rows = 0, checked = 0, projected = 0;
   for (auto _ : state) {
     const ikinqp::CycleStats& s = driver.cycle();
+    projected += s.follow_projected;
     cycle.push_back(s.cycle_time);
     solve.push_back(s.solve_time);
     nwsr += s.nwsr;
@@ -80,6 +81,7 @@ void run_cycles(benchmark::State& state, const std::string& name, bool paper) {
   state.counters["NAC"] = nac / n;
   state.counters["rows"] = rows / n;
   state.counters["pairs_checked"] = checked / n;
+  state.counters["projected"] = projected / n;  // cycles whose follower velocity was projected
   state.counters["pair_capacity"] = c->collision_world().pair_capacity();
   medians()[name + (paper ? "/paper" : "/fast")] = median;
 }

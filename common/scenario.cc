@@ -340,6 +340,11 @@ void read_controller(MapReader r, const Scenario& sc, ControllerConfig& c) {
                                .hi = limits::kMaxJerk,
                                .unit = "m/s^3",
                                .note = "0 = off; used with jerk_limit and collision_deceleration"});
+  c.follow_jerk = r.number("follow_jerk", c.follow_jerk,
+                           {.lo = 0.0,
+                            .hi = limits::kMaxJerk,
+                            .unit = "rad/s^3",
+                            .note = "0 = off; used with jerk_limit"});
   c.finite_difference_step =
       r.number("finite_difference_step", c.finite_difference_step,
                {.lo = limits::kMinDifferenceStep, .hi = limits::kMaxDifferenceStep, .unit = "rad"});

@@ -95,6 +95,17 @@ double stoppable_speed(double lo, double hi, double v0, double gap, Brake b, dou
   return lo;
 }
 
+// Acceleration [rad/s^2] of this cycle that follows a target velocity x0 ahead [rad/s], moving at
+// a_target, with the change from a0 within j dt: the closing rate s = a - a_target is the one the
+// discrete braking curve allows for the gap it leaves (s = j (sqrt(dt^2/4 + 2 g / j) - dt/2),
+// g = x0 - a dt), so the target is met at its own acceleration, without overshoot.
+double follow_acceleration(double x0, double a0, double a_target, double j, double dt) noexcept {
+  const double g0 = x0 - a_target * dt;  // the gap left at s = 0
+  const double s = std::copysign(
+      0.5 * (std::sqrt(9.0 * j * j * dt * dt + 8.0 * j * std::abs(g0)) - 3.0 * j * dt), g0);
+  return std::clamp(a_target + s, a0 - j * dt, a0 + j * dt);
+}
+
 }  // namespace
 
 const char* to_string(CycleOutcome outcome) noexcept {
@@ -130,7 +141,16 @@ const char* to_string(WaypointOutcome outcome) noexcept {
 Controller::Controller(const std::vector<ArmDescription>& arms,
                        const std::vector<WorldShape>& environment,
                        const ControllerSettings& settings, double dt)
-    : settings_(settings), dt_(dt), qp_(1, 1), soft_qp_(1, 1), solver_(1, 1), soft_solver_(1, 1) {
+    : settings_(settings),
+      dt_(dt),
+      qp_(1, 1),
+      soft_qp_(1, 1),
+      solver_(1, 1),
+      soft_solver_(1, 1),
+      target_qp_(1, 1),
+      target_solver_(1, 1),
+      follow_qp_(1, 1),
+      follow_solver_(1, 1) {
   if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("controller: dt must be > 0");
   if (arms.empty()) throw std::invalid_argument("controller: no arms");
   if (!(settings.damping + settings.smoothing + settings.posture > 0.0)) {
@@ -147,6 +167,9 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
       (settings.jerk_limit > 0.0 && !(settings.acceleration_limit > 0.0))) {
     throw std::invalid_argument(
         "controller: jerk_limit must be 0 (off) or > 0 with acceleration_limit > 0");
+  }
+  if (!(settings.follow_jerk >= 0.0)) {
+    throw std::invalid_argument("controller: follow_jerk must be >= 0 (0 = off)");
   }
   if (!(settings.collision_jerk >= 0.0)) {
     throw std::invalid_argument("controller: collision_jerk must be >= 0 (0 = off)");
@@ -231,12 +254,18 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   qs.max_time = settings.qp_max_time;
   qs.warm_start = settings.warm_start;
   solver_ = QpSolver(n_, m, qs);
+  target_qp_ = QpProblem(n_, m);
+  target_solver_ = QpSolver(n_, m, qs);
+  follow_qp_ = QpProblem(n_, m);
+  follow_solver_ = QpSolver(n_, m, qs);
   qs.warm_start = false;  // the softened problem is rare and unlike the last one
   soft_solver_ = QpSolver(n_ + 1, m, qs);
   q_ = Eigen::VectorXd::Zero(n_);
   v_ = Eigen::VectorXd::Zero(n_);
   v_prev_ = Eigen::VectorXd::Zero(n_);
   a_ = Eigen::VectorXd::Zero(n_);
+  v_follow_ = Eigen::VectorXd::Zero(n_);
+  optimum_prev_ = Eigen::VectorXd::Zero(n_);
   row_distance_ = Eigen::VectorXd::Constant(m, kInf);
   row_hard_lb_ = Eigen::VectorXd::Zero(m);
   row_obstacle_rate_ = Eigen::VectorXd::Zero(m);
@@ -310,7 +339,10 @@ void Controller::reset(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
   v_.setZero();
   v_prev_.setZero();
   a_.setZero();
+  optimum_prev_.setZero();
   solver_.reset_warm_start();
+  target_solver_.reset_warm_start();
+  follow_solver_.reset_warm_start();
   compute_kinematics();
   for (Arm& arm : arms_) {
     arm.trajectory.reset(arm.tip);
@@ -335,7 +367,10 @@ void Controller::resync(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
   v_.setZero();
   v_prev_.setZero();
   a_.setZero();
+  optimum_prev_.setZero();
   solver_.reset_warm_start();
+  target_solver_.reset_warm_start();
+  follow_solver_.reset_warm_start();
   compute_kinematics();
   for (Arm& arm : arms_) {
     arm.trajectory.restart(arm.tip);
@@ -513,8 +548,10 @@ void Controller::fill_collision_rows() noexcept {
     row_obstacle_rate_[r] = d_dot_obstacle;
   }
   qp_.resize(n_, rows);
-  solver_.remap_rows(
-      std::span<const int>(row_remap_.data(), static_cast<std::size_t>(previous_rows_)), rows);
+  const std::span<const int> remap(row_remap_.data(), static_cast<std::size_t>(previous_rows_));
+  solver_.remap_rows(remap, rows);
+  target_solver_.remap_rows(remap, rows);
+  follow_solver_.remap_rows(remap, rows);
   previous_pairs_ = world_->num_pairs();
   previous_rows_ = rows;
   std::copy_n(pair_row_.begin(), previous_pairs_, previous_pair_row_.begin());
@@ -616,6 +653,72 @@ int Controller::fill_smooth_rows(double min_scale) noexcept {
   return relaxed;
 }
 
+// The target: the optimum of qp_'s cost within the hard constraints only (no acceleration
+// bounds, no profiles: bounds relative to v_prev would make the target follow the follower).
+// The reference follows it per joint on a profile of follow_jerk, inside qp_'s bounds (the
+// jerk-limited windows, acceleration bounds and cap); when that breaks a row of qp_, the nearest
+// velocity that keeps them. False when either solve fails (update() then solves qp_ itself,
+// relaxing as needed).
+bool Controller::follow_target() noexcept {
+  const int m = qp_.m();
+  target_qp_.resize(n_, m);
+  target_qp_.H() = qp_.H();
+  target_qp_.g() = qp_.g();
+  target_qp_.lb() = lb_free_;
+  target_qp_.ub() = ub_free_;
+  target_qp_.A() = qp_.A();
+  target_qp_.lbA() = row_hard_lb_.head(m);
+  target_qp_.ubA() = qp_.ubA();
+  if (run_solver(target_solver_, target_qp_) != QpStatus::kOptimal) return false;
+  const auto target = target_solver_.result().x();
+  const double j = settings_.follow_jerk;
+  const double a_max = settings_.acceleration_limit;
+  const auto lb = qp_.lb();
+  const auto ub = qp_.ub();
+  for (int i = 0; i < n_; ++i) {
+    const double a_target = std::clamp((target[i] - optimum_prev_[i]) / dt_, -a_max, a_max);
+    const double a = follow_acceleration(target[i] - v_prev_[i], a_[i], a_target, j, dt_);
+    v_follow_[i] = std::clamp(v_prev_[i] + a * dt_, lb[i], ub[i]);
+  }
+  optimum_prev_ = target;
+  stats_.nwsr = target_solver_.result().nwsr;
+  stats_.nac = target_solver_.result().nac;
+  return rows_hold(v_follow_) || project_follower();
+}
+
+// The velocity nearest the follower's that keeps qp_'s rows and bounds, in the cost's metric
+// plus a unit weight per joint (the task's motion is kept where the rows allow). qp_'s bounds hold
+// the cap on the change of acceleration.
+bool Controller::project_follower() noexcept {
+  stats_.follow_projected = true;
+  const auto lb = qp_.lb();
+  const auto ub = qp_.ub();
+  follow_qp_.resize(n_, qp_.m());
+  follow_qp_.H() = qp_.H();
+  follow_qp_.H().diagonal().array() += 1.0;
+  follow_qp_.g().noalias() = -(follow_qp_.H() * v_follow_);
+  follow_qp_.lb() = lb;
+  follow_qp_.ub() = ub;
+  follow_qp_.A() = qp_.A();
+  follow_qp_.lbA() = qp_.lbA();
+  follow_qp_.ubA() = qp_.ubA();
+  if (run_solver(follow_solver_, follow_qp_) != QpStatus::kOptimal) return false;
+  // Within the bounds exactly (the solver keeps them to its tolerance).
+  v_follow_ = follow_solver_.result().x().cwiseMax(lb).cwiseMin(ub);
+  stats_.nwsr = follow_solver_.result().nwsr;
+  stats_.nac = follow_solver_.result().nac;
+  return true;
+}
+
+bool Controller::rows_hold(const Eigen::VectorXd& v) const noexcept {
+  const auto A = qp_.A();
+  for (int r = 0; r < qp_.m(); ++r) {
+    const double av = A.row(r).dot(v);
+    if (!(av >= qp_.lbA()[r] && av <= qp_.ubA()[r])) return false;
+  }
+  return true;
+}
+
 void Controller::use_hard_constraints() noexcept {
   apply_acceleration_bounds(1.0);
   qp_.lbA() = row_hard_lb_.head(qp_.m());
@@ -687,6 +790,7 @@ CycleOutcome Controller::update(const CycleInput& input) noexcept {
   stats_.acceleration_scale = 1.0;
   stats_.jerk_relaxed = false;
   stats_.num_time_caps = 0;
+  stats_.follow_projected = false;
   solves_ = 0;
   replayed_caps_ = input.time_caps;
   if (!apply_tracking_policy(input)) solve_cycle(start);
@@ -714,6 +818,7 @@ bool Controller::apply_tracking_policy(const CycleInput& input) noexcept {
     v_.setZero();
     v_prev_.setZero();
     a_.setZero();
+    optimum_prev_.setZero();
     return true;
   }
   return false;
@@ -734,9 +839,15 @@ void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexce
   stats_.build_time = seconds_since(start);
 
   stats_.solve_time = 0.0;
+  stats_.fallback_status = QpStatus::kOptimal;
+  if (settings_.follow_jerk > 0.0 && smooth_active_ && smooth_joints_relaxed_ == 0 &&
+      follow_target()) {
+    stats_.qp_status = QpStatus::kOptimal;
+    integrate(v_follow_);
+    return;
+  }
   QpStatus status = solve_qp();
   stats_.qp_status = status;
-  stats_.fallback_status = QpStatus::kOptimal;
   const CycleOutcome entry = stats_.outcome;  // kTrackingFault stays the cycle's outcome
   if (settings_.jerk_limit > 0.0) status = relax_jerk(status, entry);
   if (status != QpStatus::kOptimal && settings_.acceleration_limit > 0.0) {
@@ -746,16 +857,19 @@ void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexce
     stats_.nwsr = solver_.result().nwsr;
     stats_.nac = solver_.result().nac;
     integrate(solver_.result().x());
+    optimum_prev_ = v_;
   } else if (solve_softened()) {
     stats_.outcome = CycleOutcome::kSoftened;
     stats_.reason = status == QpStatus::kInfeasible ? "QP infeasible: collision rows softened"
                                                     : "QP not solved: collision rows softened";
     integrate(soft_solver_.result().x().head(n_));
+    optimum_prev_ = v_;
   } else {
     stats_.outcome = CycleOutcome::kHeld;
     stats_.reason = "QP and softened QP failed: holding (v = 0)";
     v_.setZero();
     integrate(v_);
+    optimum_prev_ = v_;
   }
 }
 
@@ -765,7 +879,7 @@ QpStatus Controller::solve_qp() noexcept {
 
 QpStatus Controller::run_solver(QpSolver& solver, const QpProblem& qp) noexcept {
   static_assert(kMaxSolvesPerCycle ==
-                1 + std::size(kJerkScales) + std::size(kAccelerationScales) + 1);
+                2 + 1 + std::size(kJerkScales) + std::size(kAccelerationScales) + 1);
   const int index = solves_++;
   int cap_step = -1;
   for (const SolveTimeCap& cap : replayed_caps_) {

@@ -66,8 +66,9 @@ struct SolveTimeCap {
   int solve = 0;  // which solve of the cycle (0: the first; at most kMaxSolvesPerCycle)
   int step = 0;   // the solver step it stopped before (QpResult::steps)
 };
-// The first solve, its jerk-relaxed and acceleration-relaxed repeats, the softened one.
-inline constexpr int kMaxSolvesPerCycle = 11;
+// The follower's two (target, follow), the first solve, its jerk-relaxed and
+// acceleration-relaxed repeats, the softened one.
+inline constexpr int kMaxSolvesPerCycle = 13;
 
 // What a cycle is given (ruckig-style: a plain struct the caller fills).
 struct CycleInput {
@@ -106,6 +107,9 @@ struct CycleStats {
   std::array<SolveTimeCap, kMaxSolvesPerCycle> time_caps{};
   int num_time_caps = 0;
   int pairs_inside_buffer = 0;  // checked pairs below d_buff: climbing out at escape_speed
+  // follow_jerk: the follower's velocity broke a row and was replaced by the nearest one that
+  // keeps them (its acceleration may step, within the cap).
+  bool follow_projected = false;
 };
 
 // How a waypoint's segment ended.
@@ -253,6 +257,12 @@ class Controller {
   // Jerk bounds tried, in units of jerk_limit, for a joint whose smooth window is empty.
   static constexpr double kJerkScales[] = {1.0, 4.0, 16.0, 64.0};
   void use_hard_constraints() noexcept;  // qp_ back to the hard bounds
+  // Smooth reference (jerk_limit): v_follow_ follows the optimum within the hard constraints
+  // (target_qp_) on a jerk-limited profile, kept within qp_'s constraints; false when a solve
+  // fails (the cycle then solves qp_).
+  bool follow_target() noexcept;
+  bool project_follower() noexcept;  // v_follow_ onto qp_'s constraints (follow_qp_)
+  bool rows_hold(const Eigen::VectorXd& v) const noexcept;  // A v within [lbA, ubA]
   bool solve_softened() noexcept;
   void integrate(const Eigen::Ref<const Eigen::VectorXd>& v) noexcept;
   // Reach: spends the cycle's goal-search budget; before compute_kinematics (it uses the world).
@@ -274,7 +284,13 @@ class Controller {
   QpProblem soft_qp_;
   QpSolver solver_;
   QpSolver soft_solver_;
+  QpProblem target_qp_;  // qp_'s cost within the hard constraints only
+  QpSolver target_solver_;
+  QpProblem follow_qp_;  // min |v - v_follow_|^2 within the constraints of qp_
+  QpSolver follow_solver_;
   Eigen::VectorXd q_, v_, v_prev_, a_;
+  Eigen::VectorXd v_follow_;            // the follower's velocity this cycle [rad/s]
+  Eigen::VectorXd optimum_prev_;        // the previous cycle's target [rad/s]
   Eigen::VectorXd lb_free_, ub_free_;   // bounds without the acceleration terms [rad/s]
   Eigen::VectorXd row_distance_;        // d of each collision row's pair this cycle [m]
   Eigen::VectorXd row_hard_lb_;         // each row's bound without collision_jerk [m/s]

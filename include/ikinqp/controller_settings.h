@@ -68,6 +68,12 @@ struct ControllerSettings {
   // profile of this jerk and collision_deceleration, so a collision row engages with its
   // acceleration ramping too. 0 = off (the row's bound then steps, within the cap).
   double collision_jerk = 0.0;  // [m/s^3]; used with jerk_limit > 0 and collision_deceleration > 0
+  // With jerk_limit: the reference follows the optimum within the hard constraints (no
+  // acceleration bounds or profiles) per joint on a profile of this jerk, inside the jerk-limited
+  // windows, rows and cap; so an active-set change of the QP no longer steps the acceleration.
+  // Lower is smoother but lags: README, "Tracking, smoothness". 0 = off (the QP's optimum
+  // within the cap).
+  double follow_jerk = 0.0;  // [rad/s^3]; used with jerk_limit > 0
   // Reach and waypoint outcomes. Every accepted waypoint gets a goal configuration searched
   // (GoalIk) within the cycles, goal_search_budget iterations per cycle and at most one collision
   // check; a segment that stalls, or whose only goal configurations are away from its start one,
@@ -89,6 +95,7 @@ struct ControllerSettings {
     s.collision_deceleration = 0.0;
     s.jerk_limit = 0.0;
     s.collision_jerk = 0.0;
+    s.follow_jerk = 0.0;
     s.gradient = GradientMode::kFiniteDifference;
     s.broad_phase = false;
     s.pair_capacity = 0;

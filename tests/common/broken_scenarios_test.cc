@@ -288,6 +288,7 @@ const std::vector<Key> kKeys = {
     {"controller.collision_deceleration", Kind::kNumber, false, {"-1", "1e5"}},
     {"controller.jerk_limit", Kind::kNumber, false, {"-1", "1e10"}},
     {"controller.collision_jerk", Kind::kNumber, false, {"-1", "1e10"}},
+    {"controller.follow_jerk", Kind::kNumber, false, {"-1", "1e10"}},
     {"controller.slack_weight", Kind::kNumber, false, {"0", "1e13"}},
     {"controller.finite_difference_step", Kind::kNumber, false, {"0", "1e-12", "0.1"}},
     {"controller.gradient", Kind::kChoice},

@@ -74,9 +74,10 @@ Motion run(Controller& c, int cycles, int from, Before before) {
 
 // Joint 4 pulled by a strong posture term toward -3 rad, beyond its -2.66 rad limit, at full
 // speed.
-config::Scenario joint_into_limit(double jerk_limit) {
+config::Scenario joint_into_limit(double jerk_limit, double follow_jerk = 0.0) {
   config::Scenario sc = scenario("scenario1_floor");
   sc.controller.jerk_limit = jerk_limit;
+  sc.controller.follow_jerk = follow_jerk;
   sc.controller.posture = 10.0;
   sc.controller.posture_gain = 5.0;
   sc.arms[0].q_posture = sc.arms[0].q_init;
@@ -103,6 +104,19 @@ TEST(ControllerSmooth, JointDrivenIntoItsLimitRampsItsAcceleration) {
   EXPECT_LE(r.relaxed, r.cycles / 100);
 }
 
+// With follow_jerk the reference follows the optimum within the hard bounds, which has a kink
+// where the braking curve takes over: the follower's profile keeps the jerk within follow_jerk.
+TEST(ControllerSmooth, TheFollowerKeepsItsJerkIntoALimit) {
+  auto c = controller(joint_into_limit(100.0, 80.0));
+  const Motion r = run(*c, 4000, 10, [](int) {});
+  std::printf("joint into limit, follow_jerk 80: peak |jerk| %.2f rad/s^3, %d relaxed\n",
+              r.peak_jerk, r.relaxed);
+  EXPECT_TRUE(r.limits_held);
+  EXPECT_LT(r.closest_to_limit, 0.01);
+  EXPECT_LE(r.peak_jerk, 80.0 * (1.0 + 1e-6));
+  EXPECT_EQ(r.relaxed, 0);
+}
+
 // The same motion without the jerk bound: the braking curve engages with a jump (what the bound
 // removes; shows the check above can fail).
 TEST(ControllerSmooth, WithoutTheBoundTheLimitEngagesWithAJump) {
@@ -118,6 +132,7 @@ Motion approach_obstacle(double jerk_limit, double collision_jerk, double* close
   config::Scenario sc = scenario("scenario1_floor");
   sc.controller.jerk_limit = jerk_limit;
   sc.controller.collision_jerk = collision_jerk;
+  sc.controller.follow_jerk = 0.0;  // the rows' own profile
   auto c = controller(sc);
   const Eigen::Vector3d start = c->tip_pose(0).translation();
   Waypoint w;

@@ -2,10 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <vector>
 
 #include "allocation_counter.h"
 #include "controller_fixture.h"
@@ -225,6 +227,22 @@ struct LoopReport {
   double mean_nwsr = 0, mean_nac = 0;
   std::array<int, 4> outcomes{};      // by WaypointOutcome
   int unreachable_but_reachable = 0;  // UNREACHABLE though the oracle found a configuration
+  // |jerk| per joint and cycle, (a_k - a_{k-1}) / dt, outside relaxed cycles (either one), as
+  // ikinqp-report counts it: a histogram of kJerkBin-wide bins, the last one open.
+  static constexpr double kJerkBin = 0.5;  // [rad/s^3]
+  std::vector<long> jerk_histogram = std::vector<long>(8000, 0);
+  double jerk_max = 0;
+  double jerk_quantile(double p) const {
+    long total = 0;
+    for (long n : jerk_histogram) total += n;
+    long seen = 0;
+    for (std::size_t b = 0; b < jerk_histogram.size(); ++b) {
+      seen += jerk_histogram[b];
+      if (static_cast<double>(seen) >= p * static_cast<double>(total))
+        return kJerkBin * static_cast<double>(b + 1);
+    }
+    return jerk_max;
+  }
 };
 
 LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
@@ -236,12 +254,25 @@ LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
   const int per_segment = static_cast<int>(std::lround(duration / c->dt()));
   long cycles = 0;
   std::mt19937 rng(seed);
-  Eigen::VectorXd v_before;
+  Eigen::VectorXd v_before, a_before;
+  bool relaxed_before = true;
   auto step = [&] {
     v_before = c->v();
+    a_before = c->a();
     c->update();
     ++cycles;
     const CycleStats& s = c->stats();
+    const bool relaxed = s.outcome != CycleOutcome::kOk;
+    if (!relaxed && !relaxed_before) {
+      for (int i = 0; i < c->dof(); ++i) {
+        const double jerk = std::abs(c->a()[i] - a_before[i]) / c->dt();
+        r.jerk_max = std::max(r.jerk_max, jerk);
+        const auto bin = std::min<std::size_t>(
+            static_cast<std::size_t>(jerk / LoopReport::kJerkBin), r.jerk_histogram.size() - 1);
+        ++r.jerk_histogram[bin];
+      }
+    }
+    relaxed_before = relaxed;
     if (s.outcome == CycleOutcome::kAccelerationRelaxed) {
       ++r.relaxed;
       if (std::isinf(s.acceleration_scale)) {
@@ -321,6 +352,10 @@ struct LoopCase {
   // method (no planning), so a few reachable waypoints stay out of reach; the floor is what the
   // shipped configuration achieves (measured), so a regression fails the test.
   double min_reach_fraction;
+  // The reference's |jerk| p99.9 outside relaxed cycles [rad/s^3]: what the follower gives
+  // (follow_jerk 160 for one arm, 320 for two), with about 25 % margin; 1,500-2,000 at T = 5 s
+  // without it.
+  double max_jerk_p999;
 };
 
 class ClosedLoop : public ::testing::TestWithParam<LoopCase> {};
@@ -334,11 +369,13 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
       "by a static collision-free IK); min distance %.4f m; acceleration-relaxed cycles %d "
       "(%d without the bounds, widest %.0fx), worst excess over the cycle's acceleration bound "
       "%.3g rad/s^2; softened/held %d; mean nWSR %.2f, NAC %.2f; outcomes: %d reached, %d "
-      "unreachable (%d of them statically reachable), %d blocked\n",
+      "unreachable (%d of them statically reachable), %d blocked; |jerk| outside relaxed cycles "
+      "p99.9 %.1f, max %.1f rad/s^3\n",
       GetParam().scenario, GetParam().duration, static_cast<unsigned long long>(GetParam().seed),
       r.waypoints, r.reached, r.constrained, r.missed_reachable, r.min_distance, r.relaxed,
       r.dropped, r.max_relaxed_scale, r.worst_acceleration_excess, r.softened_or_held, r.mean_nwsr,
-      r.mean_nac, r.outcomes[1], r.outcomes[2], r.unreachable_but_reachable, r.outcomes[3]);
+      r.mean_nac, r.outcomes[1], r.outcomes[2], r.unreachable_but_reachable, r.outcomes[3],
+      r.jerk_quantile(0.999), r.jerk_max);
   EXPECT_LE(r.worst_limit_violation, 1e-9);
   EXPECT_LE(r.worst_velocity_violation, 1e-9);
   // Every cycle keeps its acceleration bound (widened in relaxed cycles), braking before joint
@@ -348,23 +385,26 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
   EXPECT_EQ(r.softened_or_held, 0);
   const double fraction = r.reached / static_cast<double>(r.reached + r.missed_reachable);
   EXPECT_GE(fraction, GetParam().min_reach_fraction);
+  EXPECT_LE(r.jerk_quantile(0.999), GetParam().max_jerk_p999);
 }
 
 // Floors: what each seed gives with the goal search (README, closed-loop table), less about
-// 1 %. Seed 23 was not used to set any parameter.
+// 1 %; with the follower scenario 2 at T = 5 s seed 11 reached 74 (76 before) and scenario 3 at
+// T = 5 s seed 23 85 as before, with 37 statically reachable misses (34 before). Seed 23
+// was not used to set any parameter (follow_jerk was set on seed 11).
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
-                         ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.98},
-                                           LoopCase{"scenario1_floor", 5.0, 11, 0.92},
-                                           LoopCase{"scenario2_sphere", 15.0, 11, 0.98},
-                                           LoopCase{"scenario2_sphere", 5.0, 11, 0.87},
-                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.85},
-                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.7},
-                                           LoopCase{"scenario1_floor", 15.0, 23, 0.98},
-                                           LoopCase{"scenario1_floor", 5.0, 23, 0.89},
-                                           LoopCase{"scenario2_sphere", 15.0, 23, 0.98},
-                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.89},
-                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.85},
-                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.7}),
+                         ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.98, 250},
+                                           LoopCase{"scenario1_floor", 5.0, 11, 0.92, 250},
+                                           LoopCase{"scenario2_sphere", 15.0, 11, 0.98, 250},
+                                           LoopCase{"scenario2_sphere", 5.0, 11, 0.85, 250},
+                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.85, 600},
+                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.7, 600},
+                                           LoopCase{"scenario1_floor", 15.0, 23, 0.98, 250},
+                                           LoopCase{"scenario1_floor", 5.0, 23, 0.89, 250},
+                                           LoopCase{"scenario2_sphere", 15.0, 23, 0.98, 250},
+                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.89, 250},
+                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.85, 600},
+                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.69, 600}),
                          [](const ::testing::TestParamInfo<LoopCase>& param) {
                            return std::string(param.param.scenario) + "_T" +
                                   std::to_string(static_cast<int>(param.param.duration)) + "_seed" +
@@ -703,5 +743,6 @@ TEST(Controller, TimeCapsGivenBackRepeatTheCycleExactly) {
   EXPECT_GT(n.later_steps, 0);
   EXPECT_TRUE(n.differs);  // and without them the motion is another
 }
+
 }  // namespace
 }  // namespace ikinqp
