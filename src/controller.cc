@@ -40,6 +40,10 @@ constexpr int kBisections = 24;
 // profiles keep the jerk near jerk_limit, and a tight box on every joint would make the reference
 // a bang-bang of jerk about its optimum (the QP sees one cycle ahead).
 constexpr double kJerkCap = 20.0;
+// A pair deeper than this inside d_buff (a start inside it, an obstacle dropped onto an arm)
+// climbs out on the rows' own terms: a lagging follower, pushed out by the rows' projection,
+// overshot escape_speed by 10 %. Pairs at d_buff to rounding keep the follower. [m]
+constexpr double kFollowerDepth = 1e-3;
 
 // Distance covered toward a limit from speed v and acceleration a (both positive toward it)
 // until rest: jerk -j to the peak deceleration (at most b.deceleration, held if needed), then +j
@@ -696,7 +700,8 @@ bool Controller::project_follower() noexcept {
   follow_qp_.resize(n_, qp_.m());
   follow_qp_.H() = qp_.H();
   follow_qp_.H().diagonal().array() += 1.0;
-  follow_qp_.g().noalias() = -(follow_qp_.H() * v_follow_);
+  follow_qp_.g().noalias() = follow_qp_.H() * v_follow_;  // into its storage: no temporary
+  follow_qp_.g() *= -1.0;
   follow_qp_.lb() = lb;
   follow_qp_.ub() = ub;
   follow_qp_.A() = qp_.A();
@@ -841,7 +846,7 @@ void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexce
   stats_.solve_time = 0.0;
   stats_.fallback_status = QpStatus::kOptimal;
   if (settings_.follow_jerk > 0.0 && smooth_active_ && smooth_joints_relaxed_ == 0 &&
-      follow_target()) {
+      stats_.min_distance >= settings_.d_buff - kFollowerDepth && follow_target()) {
     stats_.qp_status = QpStatus::kOptimal;
     integrate(v_follow_);
     return;

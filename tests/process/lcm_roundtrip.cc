@@ -26,7 +26,7 @@ double value(int i) {
 }
 
 ikinqp::state_t sample_state() {
-  ikinqp::state_t m;
+  ikinqp::state_t m{};  // zeroed: a field the sample misses is still the same in both processes
   m.utime = 1234567890123;
   m.step = 42;
   m.command_cycle = 41;
@@ -58,7 +58,7 @@ ikinqp::state_t sample_state() {
 }
 
 ikinqp::command_t sample_command() {
-  ikinqp::command_t m;
+  ikinqp::command_t m{};  // zeroed: a field the sample misses is still the same in both processes
   m.utime = 99;
   m.cycle = 1000;
   m.state_step = 999;
@@ -76,7 +76,7 @@ ikinqp::command_t sample_command() {
 }
 
 ikinqp::waypoint_t sample_waypoint() {
-  ikinqp::waypoint_t m;
+  ikinqp::waypoint_t m{};  // zeroed: a field the sample misses is still the same in both processes
   m.utime = 5;
   m.id = 17;
   m.arm = "left";
@@ -107,7 +107,7 @@ ikinqp::obstacle_t sample_obstacle() {
 }
 
 ikinqp::status_t sample_status() {
-  ikinqp::status_t m;
+  ikinqp::status_t m{};  // zeroed: a field the sample misses is still the same in both processes
   m.utime = 7;
   m.cycle = 12;
   m.outcome = ikinqp::status_t::SOFTENED;
@@ -160,6 +160,7 @@ ikinqp::status_t sample_status() {
   m.ended_distance = {0.031, 0.0004};
   m.ended_pair = {"left/ForeArm_Link|right/SphericalWrist2_Link", ""};
   m.pairs_inside_buffer = 1;
+  m.pairs_dropped = 5;
   return m;
 }
 
