@@ -20,7 +20,7 @@ controller:
   collision_deceleration: 1     # [m/s^2]; pairs slow down before d_buff
   jerk_limit: 100               # [rad/s^3]; smooth reference: joint limits approached jerk-limited
   collision_jerk: 10            # [m/s^3]; collision rows engage jerk-limited too
-  follow_jerk: 160               # [rad/s^3]; the reference follows the QP optimum jerk-limited (README)
+  follow_jerk: 160             # [rad/s^3]; the reference follows the QP optimum jerk-limited (README)
   pose_gain_position: 10        # [1/s]
   pose_gain_orientation: 10     # [1/s]
   damping: 1.0e-3

@@ -694,7 +694,6 @@ bool Controller::follow_target() noexcept {
 // plus a unit weight per joint (the task's motion is kept where the rows allow). qp_'s bounds hold
 // the cap on the change of acceleration.
 bool Controller::project_follower() noexcept {
-  stats_.follow_projected = true;
   const auto lb = qp_.lb();
   const auto ub = qp_.ub();
   follow_qp_.resize(n_, qp_.m());
@@ -712,6 +711,7 @@ bool Controller::project_follower() noexcept {
   v_follow_ = follow_solver_.result().x().cwiseMax(lb).cwiseMin(ub);
   stats_.nwsr = follow_solver_.result().nwsr;
   stats_.nac = follow_solver_.result().nac;
+  stats_.follow_projected = true;
   return true;
 }
 
@@ -862,20 +862,18 @@ void Controller::solve_cycle(std::chrono::steady_clock::time_point start) noexce
     stats_.nwsr = solver_.result().nwsr;
     stats_.nac = solver_.result().nac;
     integrate(solver_.result().x());
-    optimum_prev_ = v_;
   } else if (solve_softened()) {
     stats_.outcome = CycleOutcome::kSoftened;
     stats_.reason = status == QpStatus::kInfeasible ? "QP infeasible: collision rows softened"
                                                     : "QP not solved: collision rows softened";
     integrate(soft_solver_.result().x().head(n_));
-    optimum_prev_ = v_;
   } else {
     stats_.outcome = CycleOutcome::kHeld;
     stats_.reason = "QP and softened QP failed: holding (v = 0)";
     v_.setZero();
     integrate(v_);
-    optimum_prev_ = v_;
   }
+  optimum_prev_ = v_;  // the follower's next target rate starts from what was commanded
 }
 
 QpStatus Controller::solve_qp() noexcept {
