@@ -548,6 +548,17 @@ int QpSolver::select_guess(const QpProblem& problem, int count) noexcept {
 }
 
 bool QpSolver::solve_with_bounds_fixed(const QpProblem& problem, int count) noexcept {
+  fix_guessed_bounds(problem, count);
+  int q = 0;
+  if (!factor_guessed_rows(problem, count, q)) return false;
+  qr_equality_point(z_.data(), work2_.data(), q, n_free_);
+  q_ = guessed_bound_multipliers(problem, count, q);
+  return check_signs(problem, 0);
+}
+
+// x at the guessed bounds, and z_ = g_F + H_FB x_B: the linear term over the free variables of
+// min 1/2 x'H_FF x + (g_F + H_FB x_B)'x s.t. the guessed rows.
+void QpSolver::fix_guessed_bounds(const QpProblem& problem, int count) noexcept {
   const int n = n_;
   const int f = n_free_;
   const int* p = perm_.data();
@@ -559,7 +570,6 @@ bool QpSolver::solve_with_bounds_fixed(const QpProblem& problem, int count) noex
       x_[id] = constraint_bound(problem, id, previous_side_[k]);
     }
   }
-  // Over the free variables: min 1/2 x'H_FF x + (g_F + H_FB x_B)'x s.t. the guessed rows.
   double* c = z_.data();
   for (int k = 0; k < f; ++k) {
     c[k] = g[p[k]];
@@ -571,8 +581,16 @@ bool QpSolver::solve_with_bounds_fixed(const QpProblem& problem, int count) noex
       c[k] += h[p[k]] * xb;
     }
   }
+}
+
+// The guessed rows into the working set (q of them), their normals over the free variables
+// QR-factored into V_ and their right-hand sides less the fixed variables' share into work2_.
+// False when there are more rows than free variables or a row is dependent.
+bool QpSolver::factor_guessed_rows(const QpProblem& problem, int count, int& q) noexcept {
+  const int n = n_;
+  const int f = n_free_;
+  const int* p = perm_.data();
   double* rhs = work2_.data();
-  int q = 0;
   for (int k = 0; k < count; ++k) {
     const int id = previous_id_[k];
     if (id < n) {
@@ -601,9 +619,16 @@ bool QpSolver::solve_with_bounds_fixed(const QpProblem& problem, int count) noex
     state_[id] = side;
     ++q;
   }
-  qr_equality_point(c, rhs, q, f);
-  // Bound multipliers from stationarity: Hx + g = sum side_j u_j n_j.
-  const int rows = q;
+  return true;
+}
+
+// The guessed bounds into the working set after the `rows` rows, their multipliers from
+// stationarity: Hx + g = sum side_j u_j n_j. Returns the working set's size.
+int QpSolver::guessed_bound_multipliers(const QpProblem& problem, int count, int rows) noexcept {
+  const int n = n_;
+  const auto H = problem.H();
+  const auto g = problem.g();
+  int q = rows;
   for (int k = 0; k < count; ++k) {
     const int id = previous_id_[k];
     if (id >= n) {
@@ -621,8 +646,7 @@ bool QpSolver::solve_with_bounds_fixed(const QpProblem& problem, int count) noex
     state_[id] = side;
     ++q;
   }
-  q_ = q;
-  return check_signs(problem, 0);
+  return q;
 }
 
 bool QpSolver::start_from_guess(const QpProblem& problem, int count) noexcept {
@@ -985,14 +1009,10 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
   QpResult& res = result_;
   res.status = status;
   const int n = res.n_;
-  const int m = res.m_;
-  auto x = res.x_.head(n);
-  auto yb = res.bound_multipliers_.head(n);
-  auto ya = res.row_multipliers_.head(m);
-  yb.setZero();
-  ya.setZero();
+  res.bound_multipliers_.head(n).setZero();
+  res.row_multipliers_.head(res.m_).setZero();
   if (status == QpStatus::kInvalidInput || status == QpStatus::kNumericalFailure) {
-    x.setZero();
+    res.x_.head(n).setZero();
     res.nac = 0;
     res.objective = 0.0;
     res.kkt = QpKktResiduals{kInf, kInf, kInf};
@@ -1005,17 +1025,50 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
     ensure_factors();
     equality_point_from_working_set(problem);
   }
-  x = x_.head(n);
+  res.x_.head(n) = x_.head(n);
+  scatter_multipliers();
+  res.nac = q_;
+  report_stationarity(problem);
+  double primal = 0.0;
+  double complementarity = 0.0;
+  bound_residuals(problem, primal, complementarity);
+  row_residuals(primal, complementarity);
+  res.kkt.primal_feasibility = std::max(primal, 0.0);
+  const auto yb = res.bound_multipliers_.head(n);
+  const auto ya = res.row_multipliers_.head(res.m_);
+  const double y_scale = std::max(
+      {1.0, n > 0 ? yb.cwiseAbs().maxCoeff() : 0.0, res.m_ > 0 ? ya.cwiseAbs().maxCoeff() : 0.0});
+  res.kkt.complementarity = complementarity / y_scale;
+  if (status == QpStatus::kInfeasible) {
+    reset_warm_start();
+  } else {
+    keep_working_set();
+  }
+  res.solve_time = seconds_since(start_);
+  return status;
+}
+
+// The working set's multipliers, signed by their side, into the bound and row multipliers.
+void QpSolver::scatter_multipliers() noexcept {
+  const int n = result_.n_;
   for (int j = 0; j < q_; ++j) {
     const int id = active_id_[j];
     const double y = active_side_[j] * u_[j];
     if (id < n) {
-      yb[id] = y;
+      result_.bound_multipliers_[id] = y;
     } else {
-      ya[id - n] = y;
+      result_.row_multipliers_[id - n] = y;
     }
   }
-  res.nac = q_;
+}
+
+// The objective and |Hx + g - yb - A'ya|_inf, relative to the largest of its terms.
+void QpSolver::report_stationarity(const QpProblem& problem) noexcept {
+  QpResult& res = result_;
+  const int n = res.n_;
+  const auto x = res.x_.head(n);
+  const auto yb = res.bound_multipliers_.head(n);
+  const auto ya = res.row_multipliers_.head(res.m_);
   const auto H = problem.H();
   const auto g = problem.g();
   auto hx = work_.head(n);
@@ -1036,9 +1089,14 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
     stationarity = std::max(stationarity, std::abs(hx[i] + g[i] - yb[i] - aty[i]));
   }
   res.kkt.stationarity = n > 0 ? stationarity / scale : 0.0;
-  double primal = 0.0;
-  double complementarity = 0.0;
-  for (int i = 0; i < n; ++i) {
+}
+
+// Bound violation and complementarity of x, each relative to max(1, |bound|), into the maxima.
+void QpSolver::bound_residuals(const QpProblem& problem, double& primal,
+                               double& complementarity) const noexcept {
+  const auto x = result_.x_.head(result_.n_);
+  const auto yb = result_.bound_multipliers_.head(result_.n_);
+  for (int i = 0; i < result_.n_; ++i) {
     const double lo = problem.lb()[i];
     const double hi = problem.ub()[i];
     if (lo > -kInf) {
@@ -1055,13 +1113,19 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
           std::max(complementarity, -yb[i] * std::abs(hi - x[i]) / std::max(1.0, std::abs(hi)));
     }
   }
-  // Only finite rows can be violated or carry multipliers; zero rows were checked in set-up.
+}
+
+// The same over the rows, relative to max(1, ||a||, |bound|). Only finite rows can be violated
+// or carry multipliers; zero rows were checked in set-up.
+void QpSolver::row_residuals(double& primal, double& complementarity) noexcept {
   const int mf = m_finite_;
+  const auto x = result_.x_.head(result_.n_);
+  const auto ya = result_.row_multipliers_.head(result_.m_);
   auto ax = work2_.head(mf);
   if (row_value_known_) {
     ax = row_value_.head(mf);
   } else {
-    ax.noalias() = AT_.topLeftCorner(n, mf).transpose() * x;
+    ax.noalias() = AT_.topLeftCorner(result_.n_, mf).transpose() * x;
   }
   for (int s = 0; s < mf; ++s) {
     const int i = row_index_[s];
@@ -1082,21 +1146,15 @@ QpStatus QpSolver::finish(const QpProblem& problem, QpStatus status) noexcept {
                                  -ya[i] * std::abs(hi - ax[s]) / std::max(1.0, row_scale(s, hi)));
     }
   }
-  res.kkt.primal_feasibility = std::max(primal, 0.0);
-  const double y_scale = std::max(
-      {1.0, n > 0 ? yb.cwiseAbs().maxCoeff() : 0.0, m > 0 ? ya.cwiseAbs().maxCoeff() : 0.0});
-  res.kkt.complementarity = complementarity / y_scale;
-  if (status == QpStatus::kInfeasible) {
-    reset_warm_start();
-  } else {
-    previous_n_ = n_;
-    previous_m_ = m_;
-    previous_q_ = q_;
-    previous_id_.head(q_) = active_id_.head(q_);
-    previous_side_.head(q_) = active_side_.head(q_);
-  }
-  res.solve_time = seconds_since(start_);
-  return status;
+}
+
+// The final working set: the next solve's warm start.
+void QpSolver::keep_working_set() noexcept {
+  previous_n_ = n_;
+  previous_m_ = m_;
+  previous_q_ = q_;
+  previous_id_.head(q_) = active_id_.head(q_);
+  previous_side_.head(q_) = active_side_.head(q_);
 }
 
 }  // namespace ikinqp

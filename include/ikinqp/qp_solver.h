@@ -135,6 +135,9 @@ class QpSolver {
   // The guess's equality point with its bounds fixed: factors over the free variables only,
   // bound multipliers from stationarity. False when a row is dependent or a sign is wrong.
   bool solve_with_bounds_fixed(const QpProblem& problem, int count) noexcept;
+  void fix_guessed_bounds(const QpProblem& problem, int count) noexcept;
+  bool factor_guessed_rows(const QpProblem& problem, int count, int& q) noexcept;
+  int guessed_bound_multipliers(const QpProblem& problem, int count, int rows) noexcept;
   // The guess as a working set of the full problem, factored as L^-1 P'N = Q [R; 0] (dependent
   // normals skipped); sets x and u of its equality point. False when a multiplier has the
   // wrong sign.
@@ -149,6 +152,12 @@ class QpSolver {
   QpStatus budget_status() noexcept;  // kOptimal: within max_iterations and the time cap
   QpStatus add_violated(const QpProblem& problem, int p, int side, bool& projected) noexcept;
   QpStatus finish(const QpProblem& problem, QpStatus status) noexcept;
+  void scatter_multipliers() noexcept;
+  void report_stationarity(const QpProblem& problem) noexcept;
+  void bound_residuals(const QpProblem& problem, double& primal,
+                       double& complementarity) const noexcept;
+  void row_residuals(double& primal, double& complementarity) noexcept;
+  void keep_working_set() noexcept;
 
   int max_n_;
   int max_m_;
