@@ -112,12 +112,16 @@ void run_scale(benchmark::State& state, const std::string& name, int spheres, in
   auto c = ikinqp::testing::controller(sc);
   add_cloud(sc, c, spheres, near_every);
   WaypointDriver driver(sc, *c);
-  std::vector<double> cycle;
+  std::vector<double> cycle, build, solve;
   cycle.reserve(200000);
+  build.reserve(200000);
+  solve.reserve(200000);
   double rows = 0, checked = 0, outcome_ok = 0;
   for (auto _ : state) {
     const ikinqp::CycleStats& s = driver.cycle();
     cycle.push_back(s.cycle_time);
+    build.push_back(s.build_time);
+    solve.push_back(s.solve_time);
     rows += s.collision_rows;
     checked += s.pairs_checked;
     outcome_ok += s.outcome == ikinqp::CycleOutcome::kOk ? 1 : 0;
@@ -125,6 +129,9 @@ void run_scale(benchmark::State& state, const std::string& name, int spheres, in
   const double n = static_cast<double>(cycle.size());
   state.counters["median_us"] = 1e6 * percentile(cycle, 0.5);
   state.counters["p99_us"] = 1e6 * percentile(cycle, 0.99);
+  // Where the cycle goes: building the QP (kinematics, distances, rows) and its solves.
+  state.counters["build_median_us"] = 1e6 * percentile(build, 0.5);
+  state.counters["qp_median_us"] = 1e6 * percentile(solve, 0.5);
   state.counters["rows"] = rows / n;
   state.counters["pairs_checked"] = checked / n;
   state.counters["ok_fraction"] = outcome_ok / n;
