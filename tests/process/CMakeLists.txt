@@ -60,17 +60,24 @@ if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
 endif()
 
 # Obstacle sets (issue 14, tests/process/obstacle_set_test.sh): 300 spheres streamed at 30 Hz
-# while the two arms follow waypoints, lockstep; the sim mirrors them and reports no contact, the
-# daemon sees their pairs and refuses nothing, and the log replays bit-identically.
+# while the two arms follow waypoints, lockstep and in real time; the sim mirrors them and reports
+# no contact, the daemon sees their pairs and refuses nothing, and the log replays bit-identically.
 find_program(IKINQP_LCM_LOGGER lcm-logger)
 if(TARGET ikinqp-daemon AND TARGET ikinqp-sim AND TARGET ikinqp-replay AND IKINQP_LCM_LOGGER)
   add_executable(obstacle_set_check obstacle_set_check.cc)
   target_link_libraries(obstacle_set_check PRIVATE ikinqp_common ikinqp_lcmtypes ikinqp_warnings)
   target_include_directories(obstacle_set_check PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-  add_test(NAME process.obstacle_set_stream
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/obstacle_set_test.sh ${IKINQP_NETNS_RUN}
-      ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms_sets.yaml
-      ${IKINQP_TEST_LCM_URL} ${CMAKE_CURRENT_BINARY_DIR})
-  # Alone, like the replay tests: a lockstep run beside a busy test would crawl.
-  set_tests_properties(process.obstacle_set_stream PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  foreach(mode lockstep realtime)
+    set(name process.obstacle_set_stream)
+    if(mode STREQUAL realtime)
+      set(name process.obstacle_set_stream_realtime)
+    endif()
+    add_test(NAME ${name}
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/obstacle_set_test.sh ${mode} ${IKINQP_NETNS_RUN}
+        ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/config/scenario3_two_arms_sets.yaml
+        ${IKINQP_TEST_LCM_URL} ${CMAKE_CURRENT_BINARY_DIR})
+    # Alone, like the replay tests: a run beside a busy test would crawl (or, in real time, the
+    # logger would lose packets).
+    set_tests_properties(${name} PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  endforeach()
 endif()

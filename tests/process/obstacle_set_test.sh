@@ -1,16 +1,22 @@
 #!/usr/bin/env bash
 # Issue 14: a perception-like publisher (`ikinqp-obstacles stream`) sends a set of N random
 # spheres at 30 Hz of STATE time while the two arms follow waypoints, the sim and the daemon in
-# lockstep in a private network namespace with lcm-logger. Then: the sim logged that it mirrors
+# lockstep, or each at its own rate (realtime: the sim --realtime, the daemon on its clock), in a
+# private network namespace with lcm-logger. Then: the sim logged that it mirrors
 # the N primitives; obstacle_set_check finds the SETs, the set's pairs in STATUS, no refusal and
 # no contact; ikinqp-replay reruns the log with every COMMAND bit-identical (first, so that an
 # incomplete log is found and the run retried once).
-#   obstacle_set_test.sh NETNS_RUN BIN_DIR CONFIG URL DIR
+#   obstacle_set_test.sh lockstep|realtime NETNS_RUN BIN_DIR CONFIG URL DIR
 set -u
-[ $# -eq 5 ] || { echo "obstacle_set_test.sh: expected 5 arguments" >&2; exit 2; }
-netns=$1 bin=$2 config=$3 url=$4 dir=$5
+[ $# -eq 6 ] || { echo "obstacle_set_test.sh: expected 6 arguments" >&2; exit 2; }
+mode=$1 netns=$2 bin=$3 config=$4 url=$5 dir=$6
+case $mode in
+  lockstep) sim_mode=--lockstep daemon_mode=--lockstep ;;
+  realtime) sim_mode=--realtime daemon_mode= ;;
+  *) echo "obstacle_set_test.sh: mode is lockstep or realtime" >&2; exit 2 ;;
+esac
 mkdir -p "$dir"
-log=$dir/obstacle_set.lcmlog sim_log=$dir/obstacle_set_sim.stderr
+log=$dir/obstacle_set_$mode.lcmlog sim_log=$dir/obstacle_set_${mode}_sim.stderr
 n=300 frames=180  # 6 s of STATE time at 30 Hz
 
 # The cloud: between and behind the arms' start, drifting 5 cm back and forth along x.
@@ -24,8 +30,8 @@ run() {
   rm -f "$log" "$sim_log"
   "$netns" --timeout 250 \
     --log "$url" "$log" \
-    --service "exec $bin/sim/ikinqp-sim --config $config --lockstep --lcm-url '$url' 2>$sim_log" \
-    --service "$bin/daemon/ikinqp-daemon --config $config --lockstep --lcm-url '$url'" \
+    --service "exec $bin/sim/ikinqp-sim --config $config $sim_mode --lcm-url '$url' 2>$sim_log" \
+    --service "$bin/daemon/ikinqp-daemon --config $config $daemon_mode --lcm-url '$url'" \
     -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 500 --timeout 220 \
     -- bash -c "${driver//$'\n'/ }" || { echo "obstacle_set_test: the run failed"; exit 1; }
 }
