@@ -85,37 +85,51 @@ void wait_for_outcomes(ikinqp::tools::StateClock& clock,
   }
 }
 
-int run(const ikinqp::tools::WaypointOptions& o) {
-  const ikinqp::config::Scenario sc = ikinqp::config::load_scenario(o.config);
+// One stream a scenario arm, or just --arm's; each sends `duration` [s] segments.
+std::vector<Stream> make_streams(const ikinqp::config::Scenario& sc, const std::string& arm,
+                                 double duration) {
+  std::vector<Stream> streams;
+  for (const auto& a : sc.arms) {
+    if (!arm.empty() && a.name != arm) continue;
+    Stream s;
+    s.arm = a.name;
+    s.duration = duration;
+    streams.push_back(std::move(s));
+  }
+  return streams;
+}
+
+// --file: each waypoint to its arm's stream (an arm left out by --arm: dropped).
+void queue_file_waypoints(const ikinqp::config::Scenario& sc, const std::string& file,
+                          std::vector<Stream>& streams) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file + ": cannot read");
+  std::stringstream text;
+  text << in.rdbuf();
+  for (const FileWaypoint& w : ikinqp::tools::parse_waypoint_file(text.str(), file)) {
+    const auto s = std::find_if(streams.begin(), streams.end(),
+                                [&](const Stream& x) { return x.arm == w.arm; });
+    if (sc.arm_index(w.arm) < 0)
+      throw std::runtime_error(file + ": no arm '" + w.arm + "' in the scenario");
+    if (s != streams.end()) s->pending.push_back(w);
+  }
+}
+
+// The waypoints to send: --pose, --file, or the scenario's sphere (--count of them, or no end).
+std::vector<Stream> plan_streams(const ikinqp::tools::WaypointOptions& o,
+                                 const ikinqp::config::Scenario& sc) {
   const double duration = o.duration.value_or(sc.waypoints.duration);
   if (!o.arm.empty() && sc.arm_index(o.arm) < 0) {
     throw std::runtime_error("--arm: no arm '" + o.arm + "' in " + o.config);
   }
-  std::vector<Stream> streams;
-  for (std::size_t k = 0; k < sc.arms.size(); ++k) {
-    if (!o.arm.empty() && sc.arms[k].name != o.arm) continue;
-    Stream s;
-    s.arm = sc.arms[k].name;
-    s.duration = duration;
-    streams.push_back(std::move(s));
-  }
+  std::vector<Stream> streams = make_streams(sc, o.arm, duration);
   if (o.pose) {
     if (o.arm.empty() && streams.size() != 1) throw std::runtime_error("--pose needs --arm");
     const auto& p = *o.pose;
     streams.front().pending.push_back(
         {streams.front().arm, {p[0], p[1], p[2]}, {p[3], p[4], p[5], p[6]}, duration, o.replace});
   } else if (!o.file.empty()) {
-    std::ifstream in(o.file);
-    if (!in) throw std::runtime_error(o.file + ": cannot read");
-    std::stringstream text;
-    text << in.rdbuf();
-    for (const FileWaypoint& w : ikinqp::tools::parse_waypoint_file(text.str(), o.file)) {
-      const auto s = std::find_if(streams.begin(), streams.end(),
-                                  [&](const Stream& x) { return x.arm == w.arm; });
-      if (sc.arm_index(w.arm) < 0)
-        throw std::runtime_error(o.file + ": no arm '" + w.arm + "' in the scenario");
-      if (s != streams.end()) s->pending.push_back(w);
-    }
+    queue_file_waypoints(sc, o.file, streams);
   } else {
     const std::uint64_t seed = o.seed.value_or(sc.waypoints.seed);
     for (Stream& s : streams) {
@@ -128,22 +142,43 @@ int run(const ikinqp::tools::WaypointOptions& o) {
                                   [](const Stream& s) { return s.remaining < 0; })) {
     throw std::runtime_error("--append-all needs --count N (or --file / --pose)");
   }
+  return streams;
+}
 
-  const ikinqp::protocol::Decoder rules(ikinqp::protocol::arm_infos(sc));
-  const std::string url = ikinqp::config::lcm_url(sc, o.lcm_url);
-  lcm::LCM lcm(url);
-  if (!lcm.good()) throw std::runtime_error("cannot start LCM on '" + url + "'");
+// The WAYPOINT message for w, stamped `utime` [us].
+ikinqp::waypoint_t to_message(const FileWaypoint& w, std::int64_t id, std::int64_t utime,
+                              bool replace) {
+  ikinqp::waypoint_t msg;
+  msg.utime = utime;
+  msg.id = id;
+  msg.arm = w.arm;
+  std::copy(w.position.begin(), w.position.end(), msg.position);
+  std::copy(w.orientation.begin(), w.orientation.end(), msg.orientation);
+  msg.duration = w.duration;
+  msg.mode = replace ? ikinqp::waypoint_t::REPLACE : ikinqp::waypoint_t::APPEND;
+  return msg;
+}
 
-  // Paced and stamped in STATE time, as the daemon runs the segments.
-  ikinqp::tools::StateClock clock(lcm, sc.lcm.state_channel, g_stop, "ikinqp-waypoints",
-                                  o.wall_clock);
-  std::vector<std::string> arm_names;
-  for (const auto& a : sc.arms) arm_names.push_back(a.name);
-  const ikinqp::tools::OutcomeListener outcomes(lcm, sc.lcm.status_channel, arm_names);
-  if (!clock.start(kFirstStateTimeout)) return 1;
-  std::int64_t id = 0;
-  double last_finish = 0.0;                // [s] of STATE time since the start
-  const std::int64_t start = clock.now();  // [us]
+// The stdout line of a waypoint sent.
+void print_sent(const ikinqp::waypoint_t& msg, bool replace) {
+  std::printf("waypoint %lld %s  p %.4f %.4f %.4f  q %.4f %.4f %.4f %.4f  T %.3f s%s\n",
+              static_cast<long long>(msg.id), msg.arm.c_str(), msg.position[0], msg.position[1],
+              msg.position[2], msg.orientation[0], msg.orientation[1], msg.orientation[2],
+              msg.orientation[3], msg.duration, replace ? " replace" : "");
+  std::fflush(stdout);
+}
+
+struct Sent {
+  std::int64_t ids = 0;      // waypoint ids used (the refused ones too)
+  double last_finish = 0.0;  // [s] of STATE time since the start
+};
+
+// Sends the streams' waypoints in turn, each when due in STATE time since `start` [us].
+Sent send_waypoints(const ikinqp::tools::WaypointOptions& o, const ikinqp::config::Scenario& sc,
+                    const ikinqp::protocol::Decoder& rules, lcm::LCM& lcm,
+                    ikinqp::tools::StateClock& clock, std::int64_t start,
+                    std::vector<Stream>& streams) {
+  Sent sent;
   while (!g_stop) {
     // The stream whose next waypoint is due first; send it, then schedule its successor for when
     // this segment is due to finish (a little early, so the daemon has it queued in time).
@@ -157,15 +192,8 @@ int run(const ikinqp::tools::WaypointOptions& o) {
       continue;
     }
     if (!o.append_all && !clock.wait_until(start + std::llround(1e6 * due->send_at))) break;
-    ikinqp::waypoint_t msg;
-    msg.utime = clock.utime();
-    msg.id = id++;
-    msg.arm = w.arm;
-    std::copy(w.position.begin(), w.position.end(), msg.position);
-    std::copy(w.orientation.begin(), w.orientation.end(), msg.orientation);
-    msg.duration = w.duration;
     const bool replace = w.replace || (o.replace && due->first);
-    msg.mode = replace ? ikinqp::waypoint_t::REPLACE : ikinqp::waypoint_t::APPEND;
+    const ikinqp::waypoint_t msg = to_message(w, sent.ids++, clock.utime(), replace);
     due->first = false;
     ikinqp::protocol::WaypointInput checked;
     ikinqp::protocol::Rejection why;
@@ -175,18 +203,37 @@ int run(const ikinqp::tools::WaypointOptions& o) {
     }
     if (lcm.publish(sc.lcm.waypoint_channel, &msg) != 0)
       throw std::runtime_error("LCM publish failed");
-    std::printf("waypoint %lld %s  p %.4f %.4f %.4f  q %.4f %.4f %.4f %.4f  T %.3f s%s\n",
-                static_cast<long long>(msg.id), msg.arm.c_str(), msg.position[0], msg.position[1],
-                msg.position[2], msg.orientation[0], msg.orientation[1], msg.orientation[2],
-                msg.orientation[3], msg.duration, replace ? " replace" : "");
-    std::fflush(stdout);
+    print_sent(msg, replace);
     // A burst paced, so every receiver's socket buffer (lcm-logger's too) keeps up.
     if (o.append_all) std::this_thread::sleep_for(kBurstGap);
     due->finish = (replace ? due->send_at : due->finish) + w.duration;
-    last_finish = std::max(last_finish, due->finish);
+    sent.last_finish = std::max(sent.last_finish, due->finish);
     due->send_at = std::max(0.0, due->finish - std::min(0.1, 0.5 * w.duration));
   }
-  if (o.outcomes) wait_for_outcomes(clock, outcomes, id, start + std::llround(1e6 * last_finish));
+  return sent;
+}
+
+int run(const ikinqp::tools::WaypointOptions& o) {
+  const ikinqp::config::Scenario sc = ikinqp::config::load_scenario(o.config);
+  std::vector<Stream> streams = plan_streams(o, sc);
+
+  const ikinqp::protocol::Decoder rules(ikinqp::protocol::arm_infos(sc));
+  const std::string url = ikinqp::config::lcm_url(sc, o.lcm_url);
+  lcm::LCM lcm(url);
+  if (!lcm.good()) throw std::runtime_error("cannot start LCM on '" + url + "'");
+
+  // Paced and stamped in STATE time, as the daemon runs the segments.
+  ikinqp::tools::StateClock clock(lcm, sc.lcm.state_channel, g_stop, "ikinqp-waypoints",
+                                  o.wall_clock);
+  std::vector<std::string> arm_names;
+  for (const auto& a : sc.arms) arm_names.push_back(a.name);
+  const ikinqp::tools::OutcomeListener outcomes(lcm, sc.lcm.status_channel, arm_names);
+  if (!clock.start(kFirstStateTimeout)) return 1;
+  const std::int64_t start = clock.now();  // [us]
+  const Sent sent = send_waypoints(o, sc, rules, lcm, clock, start, streams);
+  if (o.outcomes) {
+    wait_for_outcomes(clock, outcomes, sent.ids, start + std::llround(1e6 * sent.last_finish));
+  }
   return 0;
 }
 

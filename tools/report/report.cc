@@ -179,9 +179,10 @@ void count_waypoint_outcomes(const Log& log, Summary& s) {
   }
 }
 
-Summary summarize(const Log& log, const std::vector<JointLimits>& limits) {
-  Summary s;
-  count_waypoint_outcomes(log, s);
+namespace {
+
+// Outcome counts; over the cycles that solved a QP, CPU time, nWSR, NAC and the min distance.
+void summarize_statuses(const Log& log, Summary& s) {
   s.statuses = static_cast<std::int64_t>(log.statuses.size());
   std::vector<double> cycle_times;
   double nwsr = 0.0, nac = 0.0;
@@ -212,8 +213,10 @@ Summary summarize(const Log& log, const std::vector<JointLimits>& limits) {
     s.rejected_inputs = log.statuses.back().rejected_inputs;
     s.last_rejection = log.statuses.back().last_rejection;
   }
+}
 
-  // Tracking, pooled: sum and sum of squares are plenty accurate at mrad over 1e5 samples.
+// Tracking, pooled: sum and sum of squares are plenty accurate at mrad over 1e5 samples.
+void summarize_tracking(const Log& log, Summary& s) {
   const auto index = state_by_cycle(log);
   s.commands = static_cast<std::int64_t>(log.commands.size());
   double sum = 0.0, sum_sq = 0.0;
@@ -241,28 +244,44 @@ Summary summarize(const Log& log, const std::vector<JointLimits>& limits) {
     s.tracking_mean = sum / n;
     s.tracking_std = std::sqrt(std::max(0.0, sum_sq / n - s.tracking_mean * s.tracking_mean));
   }
+}
 
+// The median COMMAND step, and the reference jerk over it.
+void summarize_jerk(const Log& log, Summary& s) {
   std::vector<double> steps;
   for (std::size_t k = 1; k < log.commands.size(); ++k) {
     const double dt = 1e-6 * static_cast<double>(log.commands[k].utime - log.commands[k - 1].utime);
     if (dt > 0.0) steps.push_back(dt);
   }
   s.command_period = median(steps);
-  if (s.command_period > 0.0) {
-    for_each_jerk(log, s.command_period, [&](std::size_t, std::size_t, std::size_t, double j) {
-      s.jerk_min = s.jerk_samples == 0 ? j : std::min(s.jerk_min, j);
-      s.jerk_max = s.jerk_samples == 0 ? j : std::max(s.jerk_max, j);
-      ++s.jerk_samples;
-    });
-    smooth_jerk(log, s);
-  }
+  if (s.command_period <= 0.0) return;
+  for_each_jerk(log, s.command_period, [&](std::size_t, std::size_t, std::size_t, double j) {
+    s.jerk_min = s.jerk_samples == 0 ? j : std::min(s.jerk_min, j);
+    s.jerk_max = s.jerk_samples == 0 ? j : std::max(s.jerk_max, j);
+    ++s.jerk_samples;
+  });
+  smooth_jerk(log, s);
+}
 
+// Measured q (STATE) and reference q_ref (COMMAND) against the URDF limits.
+void check_limits(const Log& log, const std::vector<JointLimits>& limits, Summary& s) {
   s.limits_known = !limits.empty();
-  s.states = static_cast<std::int64_t>(log.states.size());
   for (const ikinqp::state_t& st : log.states) {
     for (const ikinqp::arm_state_t& a : st.arms) {
       if (const JointLimits* l = limits_of(limits, a.name)) check(s.measured_limits, *l, a.q);
     }
+  }
+  for (const ikinqp::command_t& c : log.commands) {
+    for (const ikinqp::arm_command_t& a : c.arms) {
+      if (const JointLimits* l = limits_of(limits, a.name)) check(s.reference_limits, *l, a.q_ref);
+    }
+  }
+}
+
+// The sim's contacts, as STATE reports them.
+void summarize_contacts(const Log& log, Summary& s) {
+  s.states = static_cast<std::int64_t>(log.states.size());
+  for (const ikinqp::state_t& st : log.states) {
     if (st.num_contacts > 0) ++s.states_with_contacts;
     for (const ikinqp::contact_t& c : st.contacts) {
       s.contact_pairs.insert(c.geom_a + "|" + c.geom_b);
@@ -270,11 +289,18 @@ Summary summarize(const Log& log, const std::vector<JointLimits>& limits) {
     }
   }
   if (!log.states.empty()) s.contact_steps = log.states.back().contact_steps;
-  for (const ikinqp::command_t& c : log.commands) {
-    for (const ikinqp::arm_command_t& a : c.arms) {
-      if (const JointLimits* l = limits_of(limits, a.name)) check(s.reference_limits, *l, a.q_ref);
-    }
-  }
+}
+
+}  // namespace
+
+Summary summarize(const Log& log, const std::vector<JointLimits>& limits) {
+  Summary s;
+  count_waypoint_outcomes(log, s);
+  summarize_statuses(log, s);
+  summarize_tracking(log, s);
+  summarize_jerk(log, s);
+  check_limits(log, limits, s);
+  summarize_contacts(log, s);
   return s;
 }
 
@@ -349,93 +375,120 @@ std::string describe(const Summary& s) {
   return o.str();
 }
 
+namespace {
+
+using JointColumns = std::vector<std::pair<std::string, int>>;  // (arm, dof), from joint_columns()
+
+// One row per STATUS.
+void write_cycles_csv(const Log& log, const std::string& dir, std::vector<std::string>& written) {
+  std::ofstream f = open_csv(dir + "/cycles.csv", written);
+  f << "cycle,utime_us,outcome,qp_status,build_time_ms,solve_time_ms,cycle_time_ms,nwsr,nac,"
+       "pairs_checked,collision_rows,min_distance_m,min_pair,deadline_misses,rejected_inputs\n";
+  for (const ikinqp::status_t& st : log.statuses) {
+    f << st.cycle << ',' << st.utime << ',' << int{st.outcome} << ',' << int{st.qp_status} << ','
+      << 1e3 * st.build_time << ',' << 1e3 * st.solve_time << ',' << 1e3 * st.cycle_time << ','
+      << st.nwsr << ',' << st.nac << ',' << st.pairs_checked << ',' << st.collision_rows << ','
+      << st.min_distance << ',' << st.min_pair << ',' << st.deadline_misses << ','
+      << st.rejected_inputs << '\n';
+  }
+}
+
+// "cycle,t_s", then "<arm>_j<i>_<suffix>" for every joint and suffix.
+void write_joint_header(std::ofstream& f, const JointColumns& cols,
+                        const std::vector<std::string>& suffixes) {
+  f << "cycle,t_s";
+  for (const auto& [arm, dof] : cols) {
+    for (int j = 0; j < dof; ++j) {
+      for (const std::string& x : suffixes) f << ',' << arm << "_j" << j + 1 << '_' << x;
+    }
+  }
+  f << '\n';
+}
+
+// COMMAND time since the first COMMAND [s].
+double t_of(const Log& log, const ikinqp::command_t& c) {
+  const double t0 = log.commands.empty() ? 0.0 : 1e-6 * static_cast<double>(log.commands[0].utime);
+  return 1e-6 * static_cast<double>(c.utime) - t0;
+}
+
+// One joints.csv row: q_ref of c and q of its STATE (st, may be null); empty where missing.
+void write_joint_row(std::ofstream& f, const Log& log, const JointColumns& cols,
+                     const ikinqp::command_t& c, const ikinqp::state_t* st) {
+  f << c.cycle << ',' << t_of(log, c);
+  for (const auto& [arm, dof] : cols) {
+    const ikinqp::arm_command_t* a = nullptr;
+    for (const ikinqp::arm_command_t& x : c.arms) {
+      if (x.name == arm) a = &x;
+    }
+    const ikinqp::arm_state_t* m = st == nullptr ? nullptr : arm_named(*st, arm);
+    for (std::size_t j = 0; j < static_cast<std::size_t>(dof); ++j) {
+      f << ',';
+      if (a != nullptr && j < a->q_ref.size()) f << a->q_ref[j];
+      f << ',';
+      if (m != nullptr && j < m->q.size()) f << m->q[j];
+    }
+  }
+  f << '\n';
+}
+
+void write_joints_csv(const Log& log, const JointColumns& cols, const std::string& dir,
+                      std::vector<std::string>& written) {
+  std::ofstream f = open_csv(dir + "/joints.csv", written);
+  write_joint_header(f, cols, {"q_ref_rad", "q_meas_rad"});
+  const auto index = state_by_cycle(log);
+  for (const ikinqp::command_t& c : log.commands) {
+    const auto it = index.find(c.cycle);
+    write_joint_row(f, log, cols, c, it == index.end() ? nullptr : &log.states[it->second]);
+  }
+}
+
+void write_jerk_csv(const Log& log, const Summary& s, const JointColumns& cols,
+                    const std::string& dir, std::vector<std::string>& written) {
+  std::ofstream f = open_csv(dir + "/jerk.csv", written);
+  write_joint_header(f, cols, {"jerk_rad_s3"});
+  if (s.command_period <= 0.0) return;
+  std::size_t row = SIZE_MAX;
+  for_each_jerk(log, s.command_period, [&](std::size_t k, std::size_t, std::size_t, double j) {
+    if (k != row) {
+      if (row != SIZE_MAX) f << '\n';
+      row = k;
+      f << log.commands[k].cycle << ',' << t_of(log, log.commands[k]);
+    }
+    f << ',' << j;
+  });
+  if (row != SIZE_MAX) f << '\n';
+}
+
+// Rows: the cycles that solved a QP; columns: an error pair per arm of the last STATUS.
+void write_ee_tracking_csv(const Log& log, const JointColumns& cols, const std::string& dir,
+                           std::vector<std::string>& written) {
+  std::ofstream f = open_csv(dir + "/ee_tracking.csv", written);
+  f << "cycle,utime_us";
+  std::size_t arms = log.statuses.empty() ? 0 : log.statuses.back().tracking_position_error.size();
+  for (std::size_t a = 0; a < arms; ++a) {
+    const std::string name = a < cols.size() ? cols[a].first : "arm" + std::to_string(a + 1);
+    f << ',' << name << "_position_error_m," << name << "_orientation_error_rad";
+  }
+  f << '\n';
+  for (const ikinqp::status_t& st : log.statuses) {
+    if (!solved(st) || st.tracking_position_error.size() != arms) continue;
+    f << st.cycle << ',' << st.utime;
+    for (std::size_t a = 0; a < arms; ++a) {
+      f << ',' << st.tracking_position_error[a] << ',' << st.tracking_orientation_error[a];
+    }
+    f << '\n';
+  }
+}
+
+}  // namespace
+
 std::vector<std::string> write_csvs(const Log& log, const Summary& s, const std::string& dir) {
   std::vector<std::string> written;
-  {
-    std::ofstream f = open_csv(dir + "/cycles.csv", written);
-    f << "cycle,utime_us,outcome,qp_status,build_time_ms,solve_time_ms,cycle_time_ms,nwsr,nac,"
-         "pairs_checked,collision_rows,min_distance_m,min_pair,deadline_misses,rejected_inputs\n";
-    for (const ikinqp::status_t& st : log.statuses) {
-      f << st.cycle << ',' << st.utime << ',' << int{st.outcome} << ',' << int{st.qp_status} << ','
-        << 1e3 * st.build_time << ',' << 1e3 * st.solve_time << ',' << 1e3 * st.cycle_time << ','
-        << st.nwsr << ',' << st.nac << ',' << st.pairs_checked << ',' << st.collision_rows << ','
-        << st.min_distance << ',' << st.min_pair << ',' << st.deadline_misses << ','
-        << st.rejected_inputs << '\n';
-    }
-  }
-  const auto cols = joint_columns(log);
-  const auto header = [&](std::ofstream& f, const std::vector<std::string>& suffixes) {
-    f << "cycle,t_s";
-    for (const auto& [arm, dof] : cols) {
-      for (int j = 0; j < dof; ++j) {
-        for (const std::string& x : suffixes) f << ',' << arm << "_j" << j + 1 << '_' << x;
-      }
-    }
-    f << '\n';
-  };
-  const double t0 = log.commands.empty() ? 0.0 : 1e-6 * static_cast<double>(log.commands[0].utime);
-  const auto t_of = [&](const ikinqp::command_t& c) {
-    return 1e-6 * static_cast<double>(c.utime) - t0;
-  };
-  {
-    std::ofstream f = open_csv(dir + "/joints.csv", written);
-    header(f, {"q_ref_rad", "q_meas_rad"});
-    const auto index = state_by_cycle(log);
-    for (const ikinqp::command_t& c : log.commands) {
-      const auto it = index.find(c.cycle);
-      const ikinqp::state_t* st = it == index.end() ? nullptr : &log.states[it->second];
-      f << c.cycle << ',' << t_of(c);
-      for (const auto& [arm, dof] : cols) {
-        const ikinqp::arm_command_t* a = nullptr;
-        for (const ikinqp::arm_command_t& x : c.arms) {
-          if (x.name == arm) a = &x;
-        }
-        const ikinqp::arm_state_t* m = st == nullptr ? nullptr : arm_named(*st, arm);
-        for (std::size_t j = 0; j < static_cast<std::size_t>(dof); ++j) {
-          f << ',';
-          if (a != nullptr && j < a->q_ref.size()) f << a->q_ref[j];
-          f << ',';
-          if (m != nullptr && j < m->q.size()) f << m->q[j];
-        }
-      }
-      f << '\n';
-    }
-  }
-  {
-    std::ofstream f = open_csv(dir + "/jerk.csv", written);
-    header(f, {"jerk_rad_s3"});
-    if (s.command_period > 0.0) {
-      std::size_t row = SIZE_MAX;
-      for_each_jerk(log, s.command_period, [&](std::size_t k, std::size_t, std::size_t, double j) {
-        if (k != row) {
-          if (row != SIZE_MAX) f << '\n';
-          row = k;
-          f << log.commands[k].cycle << ',' << t_of(log.commands[k]);
-        }
-        f << ',' << j;
-      });
-      if (row != SIZE_MAX) f << '\n';
-    }
-  }
-  {
-    std::ofstream f = open_csv(dir + "/ee_tracking.csv", written);
-    f << "cycle,utime_us";
-    std::size_t arms =
-        log.statuses.empty() ? 0 : log.statuses.back().tracking_position_error.size();
-    for (std::size_t a = 0; a < arms; ++a) {
-      const std::string name = a < cols.size() ? cols[a].first : "arm" + std::to_string(a + 1);
-      f << ',' << name << "_position_error_m," << name << "_orientation_error_rad";
-    }
-    f << '\n';
-    for (const ikinqp::status_t& st : log.statuses) {
-      if (!solved(st) || st.tracking_position_error.size() != arms) continue;
-      f << st.cycle << ',' << st.utime;
-      for (std::size_t a = 0; a < arms; ++a) {
-        f << ',' << st.tracking_position_error[a] << ',' << st.tracking_orientation_error[a];
-      }
-      f << '\n';
-    }
-  }
+  write_cycles_csv(log, dir, written);
+  const JointColumns cols = joint_columns(log);
+  write_joints_csv(log, cols, dir, written);
+  write_jerk_csv(log, s, cols, dir, written);
+  write_ee_tracking_csv(log, cols, dir, written);
   return written;
 }
 
