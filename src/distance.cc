@@ -202,6 +202,47 @@ Vertex make_vertex(const ConvexArg& A, const ConvexArg& B, const Eigen::Vector3d
   return x;
 }
 
+// True when w is a vertex of s already: the search cannot move on.
+bool is_repeated(const Simplex& s, const Vertex& w) {
+  bool repeated = false;
+  for (int i = 0; i < s.n; ++i) {
+    repeated = repeated || (s.v[static_cast<std::size_t>(i)].w - w.w).squaredNorm() == 0.0;
+  }
+  return repeated;
+}
+
+// s with w added, reduced to the support of its point closest to the origin, in next; false when
+// that is a tetrahedron holding the origin (next is then the whole tetrahedron).
+bool next_simplex(const Simplex& s, const Vertex& w, Simplex& next) {
+  switch (s.n) {
+    case 1:
+      closest_segment(s.v[0], w, next);
+      return true;
+    case 2:
+      closest_triangle(s.v[0], s.v[1], w, next);
+      return true;
+    default: {
+      Simplex tet = s;
+      tet.v[3] = w;
+      tet.n = 4;
+      if (closest_tetrahedron(tet, next)) return true;
+      next = tet;
+      return false;
+    }
+  }
+}
+
+// Witness points on A and B: the simplex's weights applied to their support points.
+void simplex_witnesses(const Simplex& s, Eigen::Vector3d& pa, Eigen::Vector3d& pb) {
+  pa.setZero();
+  pb.setZero();
+  for (int i = 0; i < s.n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    pa += s.lambda[k] * s.v[k].a;
+    pb += s.lambda[k] * s.v[k].b;
+  }
+}
+
 // GJK distance between A and B: on kSeparated, pa/pb are the closest points.
 GjkResult gjk(const ConvexArg& A, const ConvexArg& B, Eigen::Vector3d& pa, Eigen::Vector3d& pb,
               Simplex& s) {
@@ -222,34 +263,15 @@ GjkResult gjk(const ConvexArg& A, const ConvexArg& B, Eigen::Vector3d& pa, Eigen
       result = GjkResult::kSeparated;
       break;
     }
-    bool repeated = false;
-    for (int i = 0; i < s.n; ++i) {
-      repeated = repeated || (s.v[static_cast<std::size_t>(i)].w - w.w).squaredNorm() == 0.0;
-    }
-    if (repeated) {
+    if (is_repeated(s, w)) {
       result = GjkResult::kSeparated;
       break;
     }
     Simplex next;
-    switch (s.n) {
-      case 1:
-        closest_segment(s.v[0], w, next);
-        break;
-      case 2:
-        closest_triangle(s.v[0], s.v[1], w, next);
-        break;
-      default: {
-        Simplex tet = s;
-        tet.v[3] = w;
-        tet.n = 4;
-        if (!closest_tetrahedron(tet, next)) {
-          s = tet;
-          result = GjkResult::kOverlap;
-          it = kGjkMaxIterations;  // leave the loop
-          continue;
-        }
-        break;
-      }
+    if (!next_simplex(s, w, next)) {
+      s = next;
+      result = GjkResult::kOverlap;
+      break;
     }
     const Eigen::Vector3d vn = simplex_point(next);
     const double vvn = vn.squaredNorm();
@@ -261,13 +283,7 @@ GjkResult gjk(const ConvexArg& A, const ConvexArg& B, Eigen::Vector3d& pa, Eigen
     v = vn;
     vv = vvn;
   }
-  pa.setZero();
-  pb.setZero();
-  for (int i = 0; i < s.n; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    pa += s.lambda[k] * s.v[k].a;
-    pb += s.lambda[k] * s.v[k].b;
-  }
+  simplex_witnesses(s, pa, pb);
   return result;
 }
 
@@ -285,6 +301,28 @@ struct EpaFace {
   Eigen::Vector3d n = Eigen::Vector3d::Zero();  // unit, outward
   double dist = 0.0;                            // n . v0: distance of its plane to the origin
   bool alive = false;
+};
+
+// Edges of the faces one expansion removes, less those shared by two of them: the horizon.
+// edge is filled up to n before any read; zeroing it every expansion would be wasted work.
+// NOLINTNEXTLINE(cppcoreguidelines-pro-type-member-init)
+struct EpaHorizon {
+  std::array<std::array<int, 2>, kEpaMaxFaces> edge;
+  int n = 0;
+
+  // Adds edge a-b of a removed face, or drops its twin b-a (the face across is removed too).
+  // False when the buffer is full.
+  bool toggle(int a, int b) {
+    for (int k = 0; k < n; ++k) {
+      if (edge[static_cast<std::size_t>(k)][0] == b && edge[static_cast<std::size_t>(k)][1] == a) {
+        edge[static_cast<std::size_t>(k)] = edge[static_cast<std::size_t>(--n)];
+        return true;
+      }
+    }
+    if (n >= kEpaMaxFaces) return false;
+    edge[static_cast<std::size_t>(n++)] = {a, b};
+    return true;
+  }
 };
 
 struct Epa {
@@ -316,125 +354,165 @@ struct Epa {
     f.alive = true;
     return true;
   }
-};
 
-// Grows a GJK simplex that contains the origin (possibly on its boundary) into a polytope with
-// the origin inside, then expands it. Returns false when the buffers run out or it degenerates.
-bool epa(const ConvexArg& A, const ConvexArg& B, const Simplex& s, DistanceResult& out) {
-  static_assert(kEpaMaxVertices >= 8);
-  Epa p;
-  for (int i = 0; i < s.n; ++i)
-    p.vert[static_cast<std::size_t>(p.nv++)] = s.v[static_cast<std::size_t>(i)];
-  auto add_support = [&](const Eigen::Vector3d& d) {
+  // Appends the point of A - B that is A's support along d less B's along -d.
+  void add_support(const ConvexArg& A, const ConvexArg& B, const Eigen::Vector3d& d) {
     Vertex x;
     x.a = support(*A.shape, A.core_only, d);
     x.b = support(*B.shape, B.core_only, -d);
     x.w = x.a - x.b;
-    p.vert[static_cast<std::size_t>(p.nv++)] = x;
-  };
-  // Blow a point or a segment up to a triangle: supports along the axes and around the segment.
-  if (p.nv == 1) {
-    add_support(Eigen::Vector3d::UnitX());
-    if ((p.vert[1].w - p.vert[0].w).squaredNorm() < 1e-24) {
-      p.nv = 1;
-      add_support(-Eigen::Vector3d::UnitX());
-    }
-  }
-  if (p.nv == 2) {
-    const Eigen::Vector3d axis = p.vert[1].w - p.vert[0].w;
-    if (!(axis.squaredNorm() > 0.0)) return false;
-    const Eigen::Vector3d u = axis.unitOrthogonal();
-    add_support(u);
-    if ((p.vert[2].w - p.vert[0].w).cross(axis).squaredNorm() < 1e-24 * axis.squaredNorm()) {
-      p.nv = 2;
-      add_support(-u);
-    }
-  }
-  if (p.nv == 3) {
-    // Triangle: a bipyramid over it along both normals contains the origin strictly.
-    const Eigen::Vector3d n = (p.vert[1].w - p.vert[0].w).cross(p.vert[2].w - p.vert[0].w);
-    if (!(n.squaredNorm() > 0.0)) return false;
-    add_support(n);
-    add_support(-n);
-    for (int i = 0; i < 5; ++i) p.interior += p.vert[static_cast<std::size_t>(i)].w / 5.0;
-    const std::array<std::array<int, 3>, 6> faces{
-        {{0, 1, 3}, {1, 2, 3}, {2, 0, 3}, {0, 1, 4}, {1, 2, 4}, {2, 0, 4}}};
-    for (const auto& f : faces) p.add_face(f[0], f[1], f[2]);
-  } else {
-    for (int i = 0; i < 4; ++i) p.interior += p.vert[static_cast<std::size_t>(i)].w / 4.0;
-    const std::array<std::array<int, 3>, 4> faces{{{0, 1, 2}, {0, 1, 3}, {0, 2, 3}, {1, 2, 3}}};
-    for (const auto& f : faces) p.add_face(f[0], f[1], f[2]);
+    vert[static_cast<std::size_t>(nv++)] = x;
   }
 
+  // The steps of epa(), defined below in the order it runs them.
+  bool init(const ConvexArg& A, const ConvexArg& B, const Simplex& s);
+  bool grow_to_triangle(const ConvexArg& A, const ConvexArg& B);
+  int expand(const ConvexArg& A, const ConvexArg& B);
+  int closest_face() const;
+  bool add_support_beyond(const ConvexArg& A, const ConvexArg& B, const EpaFace& closest);
+  bool add_vertex(int wi);
+  bool remove_visible(int wi, EpaHorizon& h);
+  void compact();
+  bool write_result(int best, DistanceResult& out) const;
+};
+
+// The initial polytope around the origin from the GJK simplex s: its tetrahedron, or a bipyramid
+// over its triangle. False when it degenerates.
+bool Epa::init(const ConvexArg& A, const ConvexArg& B, const Simplex& s) {
+  for (int i = 0; i < s.n; ++i)
+    vert[static_cast<std::size_t>(nv++)] = s.v[static_cast<std::size_t>(i)];
+  if (!grow_to_triangle(A, B)) return false;
+  if (nv == 3) {
+    // Triangle: a bipyramid over it along both normals contains the origin strictly.
+    const Eigen::Vector3d n = (vert[1].w - vert[0].w).cross(vert[2].w - vert[0].w);
+    if (!(n.squaredNorm() > 0.0)) return false;
+    add_support(A, B, n);
+    add_support(A, B, -n);
+    for (int i = 0; i < 5; ++i) interior += vert[static_cast<std::size_t>(i)].w / 5.0;
+    const std::array<std::array<int, 3>, 6> faces{
+        {{0, 1, 3}, {1, 2, 3}, {2, 0, 3}, {0, 1, 4}, {1, 2, 4}, {2, 0, 4}}};
+    for (const auto& f : faces) add_face(f[0], f[1], f[2]);
+  } else {
+    for (int i = 0; i < 4; ++i) interior += vert[static_cast<std::size_t>(i)].w / 4.0;
+    const std::array<std::array<int, 3>, 4> faces{{{0, 1, 2}, {0, 1, 3}, {0, 2, 3}, {1, 2, 3}}};
+    for (const auto& f : faces) add_face(f[0], f[1], f[2]);
+  }
+  return true;
+}
+
+// Blows a point or a segment up to a triangle: supports along the axes and around the segment.
+// False when the segment has no length.
+bool Epa::grow_to_triangle(const ConvexArg& A, const ConvexArg& B) {
+  if (nv == 1) {
+    add_support(A, B, Eigen::Vector3d::UnitX());
+    if ((vert[1].w - vert[0].w).squaredNorm() < 1e-24) {
+      nv = 1;
+      add_support(A, B, -Eigen::Vector3d::UnitX());
+    }
+  }
+  if (nv == 2) {
+    const Eigen::Vector3d axis = vert[1].w - vert[0].w;
+    if (!(axis.squaredNorm() > 0.0)) return false;
+    const Eigen::Vector3d u = axis.unitOrthogonal();
+    add_support(A, B, u);
+    if ((vert[2].w - vert[0].w).cross(axis).squaredNorm() < 1e-24 * axis.squaredNorm()) {
+      nv = 2;
+      add_support(A, B, -u);
+    }
+  }
+  return true;
+}
+
+// Pushes the closest face out to the boundary of A - B until it stops moving. Returns the index
+// of the closest face last found, -1 when no face is left or a buffer runs out.
+int Epa::expand(const ConvexArg& A, const ConvexArg& B) {
   int best = -1;
   for (int iter = 0; iter < kEpaMaxIterations; ++iter) {
-    best = -1;
-    for (int f = 0; f < p.nf; ++f) {
-      const EpaFace& face = p.face[static_cast<std::size_t>(f)];
-      if (face.alive && (best < 0 || face.dist < p.face[static_cast<std::size_t>(best)].dist))
-        best = f;
-    }
-    if (best < 0) return false;
-    const EpaFace closest = p.face[static_cast<std::size_t>(best)];
-    if (p.nv >= kEpaMaxVertices) break;
-    add_support(-closest.n);  // A - B support along n is a(n) - b(-n): dir for A is n
-    // add_support took d for A; the Minkowski support along n needs a(n) - b(-n).
-    Vertex& w = p.vert[static_cast<std::size_t>(p.nv - 1)];
-    w.a = support(*A.shape, A.core_only, closest.n);
-    w.b = support(*B.shape, B.core_only, -closest.n);
-    w.w = w.a - w.b;
-    if (closest.n.dot(w.w) - closest.dist < kEpaTol) {
-      --p.nv;
-      break;
-    }
-    // Remove the faces that see the new vertex; their unmatched edges form the horizon.
-    // Filled up to ne before any read; zeroing it every iteration would be wasted work.
-    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-member-init)
-    std::array<std::array<int, 2>, kEpaMaxFaces> edges;
-    int ne = 0;
-    const int wi = p.nv - 1;
-    for (int f = 0; f < p.nf; ++f) {
-      EpaFace& face = p.face[static_cast<std::size_t>(f)];
-      if (!face.alive) continue;
-      if (face.n.dot(w.w - p.vert[static_cast<std::size_t>(face.v[0])].w) <= 0.0) continue;
-      face.alive = false;
-      for (int e = 0; e < 3; ++e) {
-        const int a = face.v[static_cast<std::size_t>(e)],
-                  b = face.v[static_cast<std::size_t>((e + 1) % 3)];
-        bool matched = false;
-        for (int k = 0; k < ne; ++k) {
-          if (edges[static_cast<std::size_t>(k)][0] == b &&
-              edges[static_cast<std::size_t>(k)][1] == a) {
-            edges[static_cast<std::size_t>(k)] = edges[static_cast<std::size_t>(--ne)];
-            matched = true;
-            break;
-          }
-        }
-        if (!matched) {
-          if (ne >= kEpaMaxFaces) return false;
-          edges[static_cast<std::size_t>(ne++)] = {a, b};
-        }
-      }
-    }
-    // Compact the dead faces away so the face buffer lasts.
-    int kept = 0;
-    for (int f = 0; f < p.nf; ++f) {
-      if (p.face[static_cast<std::size_t>(f)].alive)
-        p.face[static_cast<std::size_t>(kept++)] = p.face[static_cast<std::size_t>(f)];
-    }
-    p.nf = kept;
-    for (int k = 0; k < ne; ++k) {
-      if (!p.add_face(edges[static_cast<std::size_t>(k)][0], edges[static_cast<std::size_t>(k)][1],
-                      wi))
+    best = closest_face();
+    if (best < 0) return -1;
+    const EpaFace closest = face[static_cast<std::size_t>(best)];
+    if (nv >= kEpaMaxVertices) break;
+    if (!add_support_beyond(A, B, closest)) break;
+    if (!add_vertex(nv - 1)) return -1;
+  }
+  return best;
+}
+
+// Index of the live face closest to the origin; -1 when there is none.
+int Epa::closest_face() const {
+  int best = -1;
+  for (int f = 0; f < nf; ++f) {
+    const EpaFace& fc = face[static_cast<std::size_t>(f)];
+    if (fc.alive && (best < 0 || fc.dist < face[static_cast<std::size_t>(best)].dist)) best = f;
+  }
+  return best;
+}
+
+// Appends the support point of A - B along the closest face's normal; false (and nothing added)
+// when it lies less than kEpaTol beyond that face: the face is final.
+bool Epa::add_support_beyond(const ConvexArg& A, const ConvexArg& B, const EpaFace& closest) {
+  add_support(A, B, -closest.n);  // A - B support along n is a(n) - b(-n): dir for A is n
+  // add_support took d for A; the Minkowski support along n needs a(n) - b(-n).
+  Vertex& w = vert[static_cast<std::size_t>(nv - 1)];
+  w.a = support(*A.shape, A.core_only, closest.n);
+  w.b = support(*B.shape, B.core_only, -closest.n);
+  w.w = w.a - w.b;
+  if (closest.n.dot(w.w) - closest.dist < kEpaTol) {
+    --nv;
+    return false;
+  }
+  return true;
+}
+
+// Replaces the faces that see vertex wi by a fan from wi over their horizon. False when a buffer
+// runs out.
+bool Epa::add_vertex(int wi) {
+  EpaHorizon h;
+  if (!remove_visible(wi, h)) return false;
+  compact();
+  for (int k = 0; k < h.n; ++k) {
+    if (!add_face(h.edge[static_cast<std::size_t>(k)][0], h.edge[static_cast<std::size_t>(k)][1],
+                  wi))
+      return false;
+  }
+  return true;
+}
+
+// Kills the faces that see vertex wi; their edges not shared between them form the horizon h.
+// False when h is full.
+bool Epa::remove_visible(int wi, EpaHorizon& h) {
+  const Eigen::Vector3d& w = vert[static_cast<std::size_t>(wi)].w;
+  for (int f = 0; f < nf; ++f) {
+    EpaFace& fc = face[static_cast<std::size_t>(f)];
+    if (!fc.alive) continue;
+    if (fc.n.dot(w - vert[static_cast<std::size_t>(fc.v[0])].w) <= 0.0) continue;
+    fc.alive = false;
+    for (int e = 0; e < 3; ++e) {
+      if (!h.toggle(fc.v[static_cast<std::size_t>(e)], fc.v[static_cast<std::size_t>((e + 1) % 3)]))
         return false;
     }
   }
-  if (best < 0) return false;
-  const EpaFace& f = p.face[static_cast<std::size_t>(best)];
+  return true;
+}
+
+// Compacts the dead faces away so the face buffer lasts.
+void Epa::compact() {
+  int kept = 0;
+  for (int f = 0; f < nf; ++f) {
+    if (face[static_cast<std::size_t>(f)].alive)
+      face[static_cast<std::size_t>(kept++)] = face[static_cast<std::size_t>(f)];
+  }
+  nf = kept;
+}
+
+// Depth, normal and witness points from face best: the origin's projection on it, with its
+// barycentric coordinates carried over to A and B. False when the face is degenerate.
+bool Epa::write_result(int best, DistanceResult& out) const {
+  const EpaFace& f = face[static_cast<std::size_t>(best)];
   // Barycentric coordinates of the origin's projection dist * n on the closest face.
-  const Eigen::Vector3d& a = p.vert[static_cast<std::size_t>(f.v[0])].w;
-  const Eigen::Vector3d& b = p.vert[static_cast<std::size_t>(f.v[1])].w;
-  const Eigen::Vector3d& c = p.vert[static_cast<std::size_t>(f.v[2])].w;
+  const Eigen::Vector3d& a = vert[static_cast<std::size_t>(f.v[0])].w;
+  const Eigen::Vector3d& b = vert[static_cast<std::size_t>(f.v[1])].w;
+  const Eigen::Vector3d& c = vert[static_cast<std::size_t>(f.v[2])].w;
   const Eigen::Vector3d q = f.dist * f.n;
   const Eigen::Vector3d v0 = b - a, v1 = c - a, v2 = q - a;
   const double d00 = v0.dot(v0), d01 = v0.dot(v1), d11 = v1.dot(v1);
@@ -443,9 +521,9 @@ bool epa(const ConvexArg& A, const ConvexArg& B, const Simplex& s, DistanceResul
   if (!(den > 0.0)) return false;
   const double l1 = (d11 * d20 - d01 * d21) / den, l2 = (d00 * d21 - d01 * d20) / den;
   const double l0 = 1.0 - l1 - l2;
-  const Vertex& va = p.vert[static_cast<std::size_t>(f.v[0])];
-  const Vertex& vb = p.vert[static_cast<std::size_t>(f.v[1])];
-  const Vertex& vc = p.vert[static_cast<std::size_t>(f.v[2])];
+  const Vertex& va = vert[static_cast<std::size_t>(f.v[0])];
+  const Vertex& vb = vert[static_cast<std::size_t>(f.v[1])];
+  const Vertex& vc = vert[static_cast<std::size_t>(f.v[2])];
   out.point_a = l0 * va.a + l1 * vb.a + l2 * vc.a;
   out.point_b = l0 * va.b + l1 * vb.b + l2 * vc.b;
   // The polytope point dist * n of A - B: translating A by -dist * n makes them touch.
@@ -456,6 +534,16 @@ bool epa(const ConvexArg& A, const ConvexArg& B, const Simplex& s, DistanceResul
   out.point_a = mid + 0.5 * out.distance * out.normal;
   out.point_b = mid - 0.5 * out.distance * out.normal;
   return true;
+}
+
+// Grows a GJK simplex that contains the origin (possibly on its boundary) into a polytope with
+// the origin inside, then expands it. Returns false when the buffers run out or it degenerates.
+bool epa(const ConvexArg& A, const ConvexArg& B, const Simplex& s, DistanceResult& out) {
+  static_assert(kEpaMaxVertices >= 8);
+  Epa p;
+  if (!p.init(A, B, s)) return false;
+  const int best = p.expand(A, B);
+  return best >= 0 && p.write_result(best, out);
 }
 
 // ---- libccd MPR for overlapping shapes -------------------------------------------------------
