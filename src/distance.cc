@@ -424,18 +424,19 @@ bool Epa::grow_to_triangle(const ConvexArg& A, const ConvexArg& B) {
 }
 
 // Pushes the closest face out to the boundary of A - B until it stops moving. Returns the index
-// of the closest face last found, -1 when no face is left or a buffer runs out.
+// of the closest face of the final polytope, -1 when no face is left or a buffer runs out.
 int Epa::expand(const ConvexArg& A, const ConvexArg& B) {
-  int best = -1;
   for (int iter = 0; iter < kEpaMaxIterations; ++iter) {
-    best = closest_face();
+    const int best = closest_face();
     if (best < 0) return -1;
     const EpaFace closest = face[static_cast<std::size_t>(best)];
-    if (nv >= kEpaMaxVertices) break;
-    if (!add_support_beyond(A, B, closest)) break;
+    if (nv >= kEpaMaxVertices) return best;
+    if (!add_support_beyond(A, B, closest)) return best;
     if (!add_vertex(nv - 1)) return -1;
   }
-  return best;
+  // Out of iterations: the last step replaced the face found before it (and compacted the
+  // faces), so the closest face is looked up again.
+  return closest_face();
 }
 
 // Index of the live face closest to the origin; -1 when there is none.
@@ -451,12 +452,8 @@ int Epa::closest_face() const {
 // Appends the support point of A - B along the closest face's normal; false (and nothing added)
 // when it lies less than kEpaTol beyond that face: the face is final.
 bool Epa::add_support_beyond(const ConvexArg& A, const ConvexArg& B, const EpaFace& closest) {
-  add_support(A, B, -closest.n);  // A - B support along n is a(n) - b(-n): dir for A is n
-  // add_support took d for A; the Minkowski support along n needs a(n) - b(-n).
-  Vertex& w = vert[static_cast<std::size_t>(nv - 1)];
-  w.a = support(*A.shape, A.core_only, closest.n);
-  w.b = support(*B.shape, B.core_only, -closest.n);
-  w.w = w.a - w.b;
+  add_support(A, B, closest.n);
+  const Vertex& w = vert[static_cast<std::size_t>(nv - 1)];
   if (closest.n.dot(w.w) - closest.dist < kEpaTol) {
     --nv;
     return false;

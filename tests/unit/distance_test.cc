@@ -668,9 +668,10 @@ TEST(SignedDistance, DeepPenetration) {
         worst_gap = std::max(worst_gap, std::abs(gap(a, b, r.normal) - r.distance));
         ++n;
       }
-      // EPA on a curved cylinder side stops at its vertex budget (96): 1e-4 m there.
-      const double tol = ta == ShapeType::kCylinder ? 1e-4 : 1e-6;
-      EXPECT_LT(worst_over, tol) << shape_type_name(ta) << "-" << shape_type_name(tb);
+      // Also where EPA on a curved cylinder side runs out of iterations: its last polytope's
+      // closest face is the answer (it once reported a face the last step had replaced, 6e-5 m
+      // too deep for cylinder-sphere).
+      EXPECT_LT(worst_over, 1e-6) << shape_type_name(ta) << "-" << shape_type_name(tb);
       EXPECT_LT(worst_gap, 1e-6) << shape_type_name(ta) << "-" << shape_type_name(tb);
       std::printf("deep %-9s %-9s depth over-estimate %.1e m, overlap along n %.1e m\n",
                   shape_type_name(ta), shape_type_name(tb), worst_over, worst_gap);
