@@ -70,7 +70,7 @@ Simulator::Simulator(const config::Scenario& scenario, int obstacle_slots) : sce
   target_q_ = q_ref_;
   target_qd_ = qd_ref_;
   target_qdd_ = qdd_ref_;
-  catch_up_.assign(nv, 0.0);
+  catching_up_.assign(nv, 0);
   control_ = std::make_unique<ComputedTorque>(std::move(nominal_model), std::move(gains));
   obstacles_ = std::make_unique<ObstaclePool>(plant_.get(), data_.get(), arm_names(scenario_));
   contacts_ = std::make_unique<ContactMonitor>(*plant_, arm_names(scenario_));
@@ -109,6 +109,14 @@ std::string Simulator::apply(const Command& command) {
       target_qdd_[l.dof[j]] = r.qdd[j];
     }
   }
+  // After a hold, or for the first command, one period: a far command is then approached.
+  const double period = std::max(timestep(), 1.0 / scenario_.rate);
+  command_interval_ =
+      commanded_ && !state_.holding
+          ? std::clamp(data_->time - last_command_time_, period, kLateCommandPeriods * period)
+          : period;
+  commanded_ = true;
+  steps_since_command_ = 0;
   last_command_time_ = data_->time;
   state_.command_cycle = command.cycle;
   state_.holding = false;
@@ -125,6 +133,7 @@ void Simulator::step() {
     std::fill(target_qd_.begin(), target_qd_.end(), 0.0);
     std::fill(target_qdd_.begin(), target_qdd_.end(), 0.0);
   }
+  extrapolate_target(m->opt.timestep);
   follow_target(m->opt.timestep);
   control_->compute(d->qpos, d->qvel, q_ref_, qd_ref_, qdd_ref_, ctrl_);
   for (const ArmLayout& l : layouts_) {
@@ -138,29 +147,49 @@ void Simulator::step() {
   if (!state_.contacts.empty()) ++state_.contact_steps;
 }
 
+void Simulator::extrapolate_target(double dt) {
+  // A step with no new command (one late in real time) moves the target on at its velocity, for
+  // up to kLateCommandPeriods periods: the late command then lands near it, and the servo sees
+  // no step. Lockstep applies a command before every step.
+  const double period = std::max(dt, 1.0 / scenario_.rate);
+  const bool late = steps_since_command_ > 0 && !state_.holding &&
+                    steps_since_command_ * dt <= kLateCommandPeriods * period * (1.0 + 1e-9);
+  ++steps_since_command_;
+  if (!late) return;
+  for (std::size_t i = 0; i < target_q_.size(); ++i) target_q_[i] += target_qd_[i] * dt;
+}
+
 void Simulator::follow_target(double dt) {
-  // A command within one control period's motion of the reference is followed as it is; one
-  // farther away (after a hold, a restart, a faulty sender) is approached on a profile within the
-  // URDF velocity limit and the scenario's acceleration limit, so the servo is never asked to
-  // catch up faster than the arm may move.
+  // A command within the reference's motion since the command before it (one control period, a
+  // few when it arrived late) is followed as it is. One farther away (after a hold, a restart, a
+  // faulty sender) is approached on a profile from the reference's own velocity, within the URDF
+  // velocity limit and the scenario's acceleration limit, so the servo is never asked to catch up
+  // faster than the arm may move; it is followed again once near and at the command's speed.
   const double period = std::max(dt, 1.0 / scenario_.rate);
   const double a = scenario_.controller.acceleration_limit > 0.0
                        ? scenario_.controller.acceleration_limit
                        : kCatchUpAcceleration;
   for (std::size_t i = 0; i < q_ref_.size(); ++i) {
     const double gap = target_q_[i] - q_ref_[i];
-    if (std::abs(gap) <= v_max_[i] * period * (1.0 + 1e-9) && std::abs(catch_up_[i]) <= a * dt) {
+    const double target_qd = std::clamp(target_qd_[i], -v_max_[i], v_max_[i]);
+    const bool near = catching_up_[i] != 0
+                          ? std::abs(gap) <= v_max_[i] * period * (1.0 + 1e-9) &&
+                                std::abs(target_qd - qd_ref_[i]) <= a * dt * (1.0 + 1e-9)
+                          : std::abs(gap) <= v_max_[i] * command_interval_ * (1.0 + 1e-9);
+    if (near) {
       q_ref_[i] = target_q_[i];
-      qd_ref_[i] = std::clamp(target_qd_[i], -v_max_[i], v_max_[i]);
+      qd_ref_[i] = target_qd;
       qdd_ref_[i] = target_qdd_[i];
-      catch_up_[i] = 0.0;
+      catching_up_[i] = 0;
       continue;
     }
-    // Braking curve to the target, capped by the velocity limit; the speed changes by <= a dt.
-    const double want = std::copysign(std::min(v_max_[i], std::sqrt(2.0 * a * std::abs(gap))), gap);
-    const double v = catch_up_[i] + std::clamp(want - catch_up_[i], -a * dt, a * dt);
-    qdd_ref_[i] = (v - catch_up_[i]) / dt;
-    catch_up_[i] = v;
+    // Braking curve to the moving target, capped by the velocity limit; the speed changes by
+    // <= a dt.
+    catching_up_[i] = 1;
+    const double closing = std::copysign(std::sqrt(2.0 * a * std::abs(gap)), gap);
+    const double want = std::clamp(target_qd + closing, -v_max_[i], v_max_[i]);
+    const double v = qd_ref_[i] + std::clamp(want - qd_ref_[i], -a * dt, a * dt);
+    qdd_ref_[i] = (v - qd_ref_[i]) / dt;
     q_ref_[i] += v * dt;
     qd_ref_[i] = v;
   }

@@ -74,6 +74,7 @@ class Simulator {
 
  private:
   void update_state();
+  void extrapolate_target(double dt);
   void follow_target(double dt);  // q_ref_ toward target_q_ within velocity, acceleration limits
 
   const config::Scenario scenario_;
@@ -87,10 +88,16 @@ class Simulator {
   std::vector<double> q_ref_, qd_ref_, qdd_ref_, ctrl_;    // applied reference, servo input
   std::vector<double> target_q_, target_qd_, target_qdd_;  // the last command, per dof
   std::vector<double> v_max_;                              // URDF velocity limits [rad/s]
-  std::vector<double> catch_up_;  // reference speed while approaching a far command [rad/s]
+  std::vector<char> catching_up_;  // per dof: approaching a far command on a profile
   // [rad/s^2] when the scenario sets no acceleration limit.
   static constexpr double kCatchUpAcceleration = 10.0;
+  // A command is followed as it is within the reference's motion over the time since the one
+  // before it, up to this many control periods (commands that arrive late in real time).
+  static constexpr double kLateCommandPeriods = 5.0;
   double last_command_time_ = 0.0;  // [s]
+  double command_interval_ = 0.0;   // from the command before the last one to it, capped [s]
+  bool commanded_ = false;          // a command has been applied since the start
+  int steps_since_command_ = 0;     // steps since the last command was applied
   SimState state_;
 };
 

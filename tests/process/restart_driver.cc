@@ -38,10 +38,10 @@ using S = ikinqp::status_t;
 constexpr double kSameQ = 1e-3;  // [rad] q_ref equal to the measured q (the resync's)
 // Measured joint speed over the URDF limit allowed. The daemon's qd_ref never exceeds the limit
 // and the sim's applied reference never moves faster, but STATE.qd is what the computed-torque
-// servo makes of it (joint PD + feed-forward, 5 % heavier plant, friction): it lags the reference
-// and overshoots its speed when it catches up, most after ACCELERATION_RELAXED cycles (0.07-0.1
-// rad behind). Lockstep runs here peak at 1.048; real-time process.restart_sim_kill at 1.073
-// (12 runs on 2026-12-19, a quiet machine). A jump of the reference shows far above this.
+// servo makes of it (joint PD + feed-forward, 5 % heavier plant, friction). Lockstep runs here
+// peak at 1.048; real-time ones at 1.003-1.014 (12 runs on 2026-12-21; 1.073 before the sim
+// followed late commands instead of catching up from rest). A jump of the reference shows far
+// above this.
 constexpr double kSpeedMargin = 1.10;
 constexpr std::int64_t kFakeFirstStep = 1'000'000'000;  // never a step of the real sim
 constexpr int kWaypoints = 4;                           // per arm

@@ -175,6 +175,71 @@ TEST(Hold, StaleCommandHoldsTheLastReference) {
   EXPECT_FALSE(sim.state().holding);
 }
 
+// A reference moving near the velocity limit whose commands arrive every other step (each late
+// by a period, as in real time) is followed as it is. Each such command once set off a catch-up
+// from rest: the arm fell about 0.1 rad behind (process.replay_realtime: 41 mrad tracking).
+TEST(Command, LateCommandsOfAMovingReferenceAreFollowed) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  Simulator sim(sc);
+  std::vector<std::vector<double>> q = initial_q(sc);
+  const double dt = sim.timestep();
+  const double v_top = 0.9 * 1.3963;  // joint 1 [rad/s]
+  const double ramp = 0.5;            // [s] to v_top
+  double v = 0.0;
+  double worst = 0.0;
+  for (int k = 0; k < 1500; ++k) {
+    const double t = k * dt;
+    const double a = t < ramp ? v_top / ramp : 0.0;
+    Command c = hold_command(sim, q, k);
+    c.arms[0].qd[0] = v;
+    c.arms[0].qdd[0] = a;
+    if (k % 2 == 0) {
+      ASSERT_EQ(sim.apply(c), "");
+    }
+    sim.step();
+    if (t > ramp + 0.1 && k % 2 == 0) {
+      worst = std::max(worst, std::abs(q[0][0] - sim.state().arms[0].q[0]));
+    }
+    q[0][0] += v * dt + 0.5 * a * dt * dt;
+    v += a * dt;
+  }
+  EXPECT_LT(worst, 5e-3);
+  std::printf("late commands at %.2f rad/s: worst joint 1 error %.2f mrad\n", v_top, 1e3 * worst);
+}
+
+// A far command while the reference moves (a restart of the sender, say) is approached from the
+// reference's own velocity: the applied reference does not first stop.
+TEST(Command, FarCommandIsApproachedFromTheCurrentSpeed) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  Simulator sim(sc);
+  std::vector<std::vector<double>> q = initial_q(sc);
+  const double dt = sim.timestep();
+  const double v = 0.5;  // joint 1 [rad/s], reached by a ramp first
+  double speed = 0.0;
+  for (int k = 0; k < 400; ++k) {
+    Command c = hold_command(sim, q, k);
+    const double a = k < 100 ? v / (100 * dt) : 0.0;
+    c.arms[0].qd[0] = speed;
+    c.arms[0].qdd[0] = a;
+    ASSERT_EQ(sim.apply(c), "");
+    sim.step();
+    q[0][0] += speed * dt + 0.5 * a * dt * dt;
+    speed += a * dt;
+  }
+  q[0][0] += 0.2;  // the next command is 0.2 rad ahead, still at v
+  double slowest = v;
+  for (int k = 400; k < 1400; ++k) {
+    Command c = hold_command(sim, q, k);
+    c.arms[0].qd[0] = v;
+    ASSERT_EQ(sim.apply(c), "");
+    sim.step();
+    slowest = std::min(slowest, sim.state().arms[0].qd[0]);
+    q[0][0] += v * dt;
+  }
+  EXPECT_GT(slowest, 0.8 * v);
+  EXPECT_NEAR(sim.state().arms[0].q[0], q[0][0] - v * dt, 5e-3);  // caught up
+}
+
 TEST(Command, RefusesBadInput) {
   const config::Scenario sc = scenario("scenario1_floor");
   Simulator sim(sc);
