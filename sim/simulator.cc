@@ -109,13 +109,6 @@ std::string Simulator::apply(const Command& command) {
       target_qdd_[l.dof[j]] = r.qdd[j];
     }
   }
-  // After a hold, or for the first command, one period: a far command is then approached.
-  const double period = std::max(timestep(), 1.0 / scenario_.rate);
-  command_interval_ =
-      commanded_ && !state_.holding
-          ? std::clamp(data_->time - last_command_time_, period, kLateCommandPeriods * period)
-          : period;
-  commanded_ = true;
   steps_since_command_ = 0;
   last_command_time_ = data_->time;
   state_.command_cycle = command.cycle;
@@ -160,11 +153,12 @@ void Simulator::extrapolate_target(double dt) {
 }
 
 void Simulator::follow_target(double dt) {
-  // A command within the reference's motion since the command before it (one control period, a
-  // few when it arrived late) is followed as it is. One farther away (after a hold, a restart, a
-  // faulty sender) is approached on a profile from the reference's own velocity, within the URDF
-  // velocity limit and the scenario's acceleration limit, so the servo is never asked to catch up
-  // faster than the arm may move; it is followed again once near and at the command's speed.
+  // A command within one control period's motion of the applied reference is followed as it is.
+  // One farther away (after a hold, a restart, a faulty sender, or a late one that the
+  // extrapolation missed) is approached on a profile from the reference's own velocity, within
+  // the URDF velocity limit and the scenario's acceleration limit, so the servo is never asked to
+  // catch up faster than the arm may move, and the applied reference never steps; it is followed
+  // again once near and at the command's speed.
   const double period = std::max(dt, 1.0 / scenario_.rate);
   const double a = scenario_.controller.acceleration_limit > 0.0
                        ? scenario_.controller.acceleration_limit
@@ -175,7 +169,7 @@ void Simulator::follow_target(double dt) {
     const bool near = catching_up_[i] != 0
                           ? std::abs(gap) <= v_max_[i] * period * (1.0 + 1e-9) &&
                                 std::abs(target_qd - qd_ref_[i]) <= a * dt * (1.0 + 1e-9)
-                          : std::abs(gap) <= v_max_[i] * command_interval_ * (1.0 + 1e-9);
+                          : std::abs(gap) <= v_max_[i] * period * (1.0 + 1e-9);
     if (near) {
       q_ref_[i] = target_q_[i];
       qd_ref_[i] = target_qd;

@@ -91,12 +91,10 @@ class Simulator {
   std::vector<char> catching_up_;  // per dof: approaching a far command on a profile
   // [rad/s^2] when the scenario sets no acceleration limit.
   static constexpr double kCatchUpAcceleration = 10.0;
-  // A command is followed as it is within the reference's motion over the time since the one
-  // before it, up to this many control periods (commands that arrive late in real time).
+  // Steps with no new command (one late in real time) move the target on at its velocity for up
+  // to this many control periods.
   static constexpr double kLateCommandPeriods = 5.0;
   double last_command_time_ = 0.0;  // [s]
-  double command_interval_ = 0.0;   // from the command before the last one to it, capped [s]
-  bool commanded_ = false;          // a command has been applied since the start
   int steps_since_command_ = 0;     // steps since the last command was applied
   SimState state_;
 };

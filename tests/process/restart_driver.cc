@@ -38,11 +38,14 @@ using S = ikinqp::status_t;
 constexpr double kSameQ = 1e-3;  // [rad] q_ref equal to the measured q (the resync's)
 // Measured joint speed over the URDF limit allowed. The daemon's qd_ref never exceeds the limit
 // and the sim's applied reference never moves faster, but STATE.qd is what the computed-torque
-// servo makes of it (joint PD + feed-forward, 5 % heavier plant, friction). Lockstep runs here
-// peak at 1.048; real-time ones at 1.003-1.014 (12 runs on 2026-12-21; 1.073 before the sim
-// followed late commands instead of catching up from rest). A jump of the reference shows far
-// above this.
-constexpr double kSpeedMargin = 1.10;
+// servo makes of it (joint PD + feed-forward, 5 % heavier plant, friction, the URDF effort
+// limits, no velocity limiter). Lockstep runs here peak at 1.048. In real time most runs peak at
+// 1.003-1.02; but where the reference asks more torque than joint 4's 39 N m (the right arm near
+// step 2550 of restart_sim_kill), the servo falls 25-30 mrad behind and overshoots when it
+// catches up: 1.101-1.103 in 5 of 23 runs on 2026-12-21. (Before the sim followed late commands,
+// its applied reference itself lagged up to 0.1 rad behind and the peak was 1.073.) A jump of the
+// reference shows far above this.
+constexpr double kSpeedMargin = 1.15;
 constexpr std::int64_t kFakeFirstStep = 1'000'000'000;  // never a step of the real sim
 constexpr int kWaypoints = 4;                           // per arm
 constexpr double kSegment = 2.0;                        // [s] per waypoint
