@@ -67,7 +67,15 @@ if(TARGET ikinqp-daemon AND TARGET ikinqp-sim AND TARGET ikinqp-replay AND IKINQ
   add_executable(obstacle_set_check obstacle_set_check.cc)
   target_link_libraries(obstacle_set_check PRIVATE ikinqp_common ikinqp_lcmtypes ikinqp_warnings)
   target_include_directories(obstacle_set_check PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-  foreach(mode lockstep realtime)
+  # Real time only in the normal build: a sanitized daemon cannot keep 1 kHz with 300 spheres near
+  # the arms (2,664 cycles for the sim's 7,529 steps in one run), so the drifting cloud reaches
+  # the arms and the sim reports contacts: a test of the machine, not of the code. Lockstep runs in
+  # both.
+  set(modes lockstep realtime)
+  if(IKINQP_SANITIZE)
+    set(modes lockstep)
+  endif()
+  foreach(mode ${modes})
     set(name process.obstacle_set_stream)
     if(mode STREQUAL realtime)
       set(name process.obstacle_set_stream_realtime)
