@@ -166,10 +166,10 @@ void Simulator::follow_target(double dt) {
   for (std::size_t i = 0; i < q_ref_.size(); ++i) {
     const double gap = target_q_[i] - q_ref_[i];
     const double target_qd = std::clamp(target_qd_[i], -v_max_[i], v_max_[i]);
-    const bool near = catching_up_[i] != 0
-                          ? std::abs(gap) <= v_max_[i] * period * (1.0 + 1e-9) &&
-                                std::abs(target_qd - qd_ref_[i]) <= a * dt * (1.0 + 1e-9)
-                          : std::abs(gap) <= v_max_[i] * period * (1.0 + 1e-9);
+    // A catch-up also needs the command's speed before it hands over.
+    const bool near =
+        std::abs(gap) <= v_max_[i] * period * (1.0 + 1e-9) &&
+        (catching_up_[i] == 0 || std::abs(target_qd - qd_ref_[i]) <= a * dt * (1.0 + 1e-9));
     if (near) {
       q_ref_[i] = target_q_[i];
       qd_ref_[i] = target_qd;
