@@ -10,6 +10,25 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// A fixed pair is skipped only this far beyond d_infl [m]: the distance it was found at carries
+// the narrow phase's tolerance, and the travel sums their rounding.
+constexpr double kCoherenceMargin = 1e-6;
+
+// An upper bound of how far any point of a shape moves from its world pose `from` to `to` [m]:
+// a capsule's by its segment's ends (the same ball sweeps both), a sphere's by its centre, any
+// other by its centre plus its turn over its bounding radius (|(R1 - R0) x| <= |R1 - R0|_F |x|).
+double travel_bound(const Shape& s, double radius, const Eigen::Isometry3d& from,
+                    const Eigen::Isometry3d& to) noexcept {
+  const Eigen::Vector3d dc = to.translation() - from.translation();
+  if (s.type == ShapeType::kSphere) return dc.norm();
+  if (s.type == ShapeType::kCapsule) {
+    const Eigen::Vector3d dz = s.half_length * (to.linear().col(2) - from.linear().col(2));
+    return std::sqrt(std::fmax((dc + dz).squaredNorm(), (dc - dz).squaredNorm()));
+  }
+  const double turn = (to.linear() - from.linear()).norm();
+  return dc.norm() + (turn > 0.0 ? turn * radius : 0.0);  // a half-space's radius is infinite
+}
+
 bool valid_shape(const Shape& s) {
   return s.pose.matrix().allFinite() && s.radius >= 0.0 && s.half_length >= 0.0 &&
          (s.half_extents.array() >= 0.0).all();
@@ -376,11 +395,23 @@ ObstacleStatus CollisionWorld::detach_obstacle(int id) noexcept {
 }
 
 void CollisionWorld::update(std::span<const ArmData> data) noexcept {
-  probe(data);
+  collect(data, true);
   link_previous();
 }
 
 void CollisionWorld::probe(std::span<const ArmData> data) noexcept {
+  collect(data, false);
+}
+
+void CollisionWorld::add_travel() noexcept {
+  for (const int i : link_objects_) {
+    Object& o = objects_[static_cast<std::size_t>(i)];
+    o.travel += travel_bound(o.world, o.radius, o.travel_pose, o.world.pose);
+    o.travel_pose = o.world.pose;
+  }
+}
+
+void CollisionWorld::collect(std::span<const ArmData> data, bool coherent) noexcept {
   for (std::size_t i = 0; i < arms_.size(); ++i) {
     std::vector<Eigen::Isometry3d>& last = arms_[i].last_pose;
     const std::vector<Eigen::Isometry3d>& now = data[i].link_pose;
@@ -396,6 +427,8 @@ void CollisionWorld::probe(std::span<const ArmData> data) noexcept {
       place_object(o, link);
     }
   }
+  const bool skip = coherent && broad_phase_;
+  if (skip) add_travel();
   for (std::size_t m = 0; m < link_objects_.size(); ++m) {
     const Object& o = objects_[static_cast<std::size_t>(link_objects_[m])];
     Mover& mv = movers_[m];
@@ -414,19 +447,25 @@ void CollisionWorld::probe(std::span<const ArmData> data) noexcept {
   num_candidates_ = 0;
   heap_ = false;
   dropped_ = 0;
-  collect_fixed_pairs();
+  collect_fixed_pairs(skip);
   collect_attached_pairs();
   collect_obstacle_pairs();
   num_state_ = num_candidates_;
   for (int k = 0; k < num_state_; ++k) {
-    evaluate(candidates_[static_cast<std::size_t>(k)], state_[static_cast<std::size_t>(k)]);
+    const Candidate& c = candidates_[static_cast<std::size_t>(k)];
+    PairState& st = state_[static_cast<std::size_t>(k)];
+    evaluate(c, st);
+    if (skip && c.fixed >= 0 && std::isfinite(st.distance)) {
+      double& lower = fixed_pairs_[static_cast<std::size_t>(c.fixed)].lower;
+      lower = std::fmax(lower, st.distance);
+    }
   }
 }
 
-void CollisionWorld::offer(int a, int b, double lower) noexcept {
+void CollisionWorld::offer(int a, int b, double lower, int fixed) noexcept {
   const auto farther = [](const Candidate& x, const Candidate& y) { return x.lower < y.lower; };
   if (num_candidates_ < static_cast<int>(candidates_.size())) {
-    candidates_[static_cast<std::size_t>(num_candidates_++)] = {lower, a, b};
+    candidates_[static_cast<std::size_t>(num_candidates_++)] = {lower, a, b, fixed};
     return;
   }
   ++dropped_;
@@ -437,7 +476,7 @@ void CollisionWorld::offer(int a, int b, double lower) noexcept {
   }
   if (!(lower < candidates_.front().lower)) return;
   std::pop_heap(candidates_.begin(), candidates_.end(), farther);
-  candidates_.back() = {lower, a, b};
+  candidates_.back() = {lower, a, b, fixed};
   std::push_heap(candidates_.begin(), candidates_.end(), farther);
 }
 
@@ -495,10 +534,23 @@ double CollisionWorld::lower_bound(const Shape& a, double ra, const Shape& b, do
   return sphere_bound(a, ra, b.pose.translation(), rb);
 }
 
-void CollisionWorld::collect_fixed_pairs() noexcept {
-  for (const Pair& p : fixed_pairs_) {
+// With `skip`, a pair whose bodies have not travelled, together, from its last bound to within
+// d_infl is not bounded again; the others keep their new bound.
+void CollisionWorld::collect_fixed_pairs(bool skip) noexcept {
+  for (std::size_t i = 0; i < fixed_pairs_.size(); ++i) {
+    Pair& p = fixed_pairs_[i];
+    const double ta = objects_[static_cast<std::size_t>(p.a)].travel;
+    const double tb = objects_[static_cast<std::size_t>(p.b)].travel;
+    if (skip && p.lower - ((ta - p.travel_a) + (tb - p.travel_b)) >= d_infl_ + kCoherenceMargin) {
+      continue;
+    }
     const double lower = lower_bound(p.a, p.b);
-    if (lower < d_infl_) offer(p.a, p.b, lower);
+    if (skip) {
+      p.lower = lower;
+      p.travel_a = ta;
+      p.travel_b = tb;
+    }
+    if (lower < d_infl_) offer(p.a, p.b, lower, static_cast<int>(i));
   }
 }
 

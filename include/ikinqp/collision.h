@@ -5,15 +5,19 @@
 // The pairs of an update are the ones the broad phase found possibly within the influence
 // distance: link-link and link-world pairs from a list fixed at set-up (bounding spheres), and
 // links against runtime obstacles through a hash grid of the links rebuilt every update, so a far
-// obstacle costs one cell look-up. Their number varies per update within pair_capacity; when more
-// are near, the ones with the smallest distance bounds are kept and the update is flagged
-// (pairs_dropped). Each pair carries its index and distance in the previous update, so a
-// controller can carry its QP rows over and see what changed.
+// obstacle costs one cell look-up. A pair of the fixed list is not even bounded while its bodies
+// have not moved, since it was last found apart, by enough to come within the influence distance
+// (each body sums how far any of its points can have moved), so a far link costs a subtraction.
+// Their number varies per update within pair_capacity; when more are near, the ones with the
+// smallest distance bounds are kept and the update is flagged (pairs_dropped). Each pair carries
+// its index and distance in the previous update, so a controller can carry its QP rows over and see
+// what changed.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string>
 #include <utility>
@@ -172,6 +176,10 @@ class CollisionWorld {
     Shape local;  // in the body frame (free obstacles: in the obstacle frame)
     Shape world;
     double radius = 0.0;  // bounding sphere about world.pose.translation()
+    // How far any point of it can have moved, summed over the updates [m], and its world pose at
+    // the last update (probes leave both alone).
+    double travel = 0.0;
+    Eigen::Isometry3d travel_pose = Eigen::Isometry3d::Identity();
   };
   struct Slot {
     bool used = false;
@@ -179,12 +187,16 @@ class CollisionWorld {
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // world, or link-relative
     Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
   };
-  struct Pair {
-    int a = 0, b = 0;  // object ids, a < b: objects_ indices, then set primitives
+  struct Pair {        // of the fixed list
+    int a = 0, b = 0;  // objects_ indices, a < b
+    // A lower bound of the distance [m] when the bodies had travelled travel_a, travel_b.
+    double lower = -std::numeric_limits<double>::infinity();
+    double travel_a = 0.0, travel_b = 0.0;
   };
   struct Candidate {
     double lower = 0.0;  // lower bound of the distance [m]
     int a = 0, b = 0;
+    int fixed = -1;  // index into fixed_pairs_, -1: a runtime pair
   };
   // What the broad phase tests a runtime obstacle against: a link's core segment p0 + t axis
   // (t in [0, 1]) swept by radius, in the world.
@@ -215,14 +227,19 @@ class CollisionWorld {
   double radius_of(int object) const noexcept;  // bounding radius
   BodyRef body_of(int object) const noexcept;
   Shape shape_at(int object, int arm, const ArmData& data) const noexcept;
+  // Places the objects on the links and runs the broad and narrow phases; `coherent` (update, not
+  // probe) sums each object's travel and keeps the fixed pairs' bounds for the next update.
+  void collect(std::span<const ArmData> data, bool coherent) noexcept;
+  void add_travel() noexcept;
   // Broad phase: the candidates of this update.
-  void collect_fixed_pairs() noexcept;
+  void collect_fixed_pairs(bool coherent) noexcept;
   void collect_attached_pairs() noexcept;
   void collect_obstacle_pairs() noexcept;
   void build_grid() noexcept;
   void query_grid(int object, const Eigen::Vector3d& centre, double radius) noexcept;
   void test_movers(int object, const Eigen::Vector3d& centre, double radius) noexcept;
-  void offer(int a, int b, double lower) noexcept;  // keeps the pair_capacity smallest bounds
+  // Keeps the pair_capacity smallest bounds.
+  void offer(int a, int b, double lower, int fixed = -1) noexcept;
   double lower_bound(int a, int b) const noexcept;  // bounding spheres (half-spaces exact)
   static double lower_bound(const Shape& a, double ra, const Shape& b, double rb) noexcept;
   void evaluate(const Candidate& c, PairState& st) noexcept;

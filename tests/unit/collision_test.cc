@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -261,6 +262,68 @@ TEST(CollisionWorld, BroadPhaseNeverDropsAPairWithinInfluence) {
       static_cast<double>(within) / 120, static_cast<double>(set_pairs) / 120);
 }
 
+// Between updates a fixed pair (links, the floor) is skipped while its bodies cannot have come
+// within d_infl since it was last found apart. Two arms sweep their joints at up to 1.5 rad/s
+// for 1 ms steps, with a jump to a random configuration every 700 steps (a resync) and probes of
+// other configurations in between (a goal check): every pair a world without a broad phase finds
+// within d_infl is there with the same distance, and the skip saves narrow-phase work.
+TEST(CollisionWorld, FarFixedPairsAreSkippedWithoutLosingAPairWithinInfluence) {
+  constexpr double kInfl = 0.15;
+  Rig coherent(two_arm_config(0, kInfl, true)), full(two_arm_config(0, kInfl, false));
+  Rig fresh(two_arm_config(0, kInfl, true));  // probed only: bounds every fixed pair each time
+  std::mt19937 rng(17);
+  std::array<Eigen::VectorXd, 2> centre, phase;
+  auto jump = [&] {
+    for (std::size_t a = 0; a < 2; ++a) {
+      centre[a] = random_q(coherent.world.arm(static_cast<int>(a)), rng);
+      phase[a] = Eigen::VectorXd::NullaryExpr(7, [&] {
+        return std::uniform_real_distribution<double>(0.0, 2.0 * std::numbers::pi)(rng);
+      });
+    }
+  };
+  long within = 0, checked_coherent = 0, checked_fresh = 0;
+  for (int step = 0; step < 3500; ++step) {
+    if (step % 700 == 0) jump();
+    const double t = 1e-3 * step;
+    for (int a = 0; a < 2; ++a) {
+      const ArmModel& m = coherent.world.arm(a);
+      Eigen::VectorXd q = centre[static_cast<std::size_t>(a)];
+      for (int j = 0; j < m.dof(); ++j) {  // amplitude 1 rad at 1.5 rad/s: speed up to 1.5 rad/s
+        q[j] += std::sin(1.5 * t + phase[static_cast<std::size_t>(a)][j]);
+        if (!m.joint(j).continuous) q[j] = std::clamp(q[j], m.q_min()[j], m.q_max()[j]);
+      }
+      for (Rig* r : {&coherent, &full, &fresh}) r->set(a, q);
+    }
+    if (step % 50 == 25) {  // a probe elsewhere must not disturb what the next update skips
+      Rig other(two_arm_config(0, kInfl, true));
+      for (int a = 0; a < 2; ++a) {
+        forward_kinematics(coherent.world.arm(a), random_q(coherent.world.arm(a), rng),
+                           other.data[static_cast<std::size_t>(a)]);
+      }
+      coherent.world.probe(other.data);
+    }
+    coherent.world.update(coherent.data);
+    full.world.update(full.data);
+    fresh.world.probe(fresh.data);
+    checked_coherent += coherent.world.pairs_checked();
+    checked_fresh += fresh.world.pairs_checked();
+    for (int k = 0; k < full.world.num_pairs(); ++k) {
+      const PairState& f = full.world.pair(k);
+      if (!f.within_influence) continue;
+      ++within;
+      const int kc = find_pair(coherent.world, f.body_a, f.body_b);
+      ASSERT_GE(kc, 0) << "step " << step << " pair " << k;
+      ASSERT_TRUE(coherent.world.pair(kc).within_influence);
+      EXPECT_EQ(coherent.world.pair(kc).distance, f.distance);
+    }
+  }
+  std::printf("narrow-phase pairs per update: skipping %.1f, bounding all %.1f; within %.1f\n",
+              static_cast<double>(checked_coherent) / 3500,
+              static_cast<double>(checked_fresh) / 3500, static_cast<double>(within) / 3500);
+  EXPECT_GT(within, 3500);
+  EXPECT_LT(checked_coherent, checked_fresh * 9 / 10);
+}
+
 TEST(CollisionWorld, ObstacleLifecycle) {
   Rig r(two_arm_config(2, 10.0, true));  // large d_infl: every active pair is evaluated
   r.set(0, gen3_home());
@@ -465,15 +528,14 @@ TEST(CollisionWorld, Gen3HomeHasNoSelfPenetration) {
 }
 
 // Central differences of the distance, by the test: perturb joint j of the global vector,
-// re-run FK and the update, read the pair's distance.
-double fd_distance(Rig& r, const Eigen::VectorXd& q, int k, int j, double h) {
-  const PairState pair = r.world.pair(k);
+// re-run FK and probe the world there, read the pair's distance.
+double fd_distance(Rig& r, const Eigen::VectorXd& q, const PairState& pair, int j, double h) {
   auto dist = [&](double s) {
     Eigen::VectorXd qq = q;
     qq[j] += s;
     r.set(0, qq.head(7));
     if (r.world.num_arms() > 1) r.set(1, qq.tail(7));
-    r.world.update(r.data);
+    r.world.probe(r.data);
     const int now = find_pair(r.world, pair.body_a, pair.body_b);
     return now < 0 ? std::numeric_limits<double>::infinity() : r.world.pair(now).distance;
   };
@@ -504,21 +566,23 @@ TEST(CollisionWorld, AnalyticGradientMatchesCentralDifferences) {
     r.set(0, q.head(7));
     r.set(1, q.tail(7));
     r.world.update(r.data);
-    std::vector<int> pairs;
+    std::vector<PairState> pairs;  // by bodies: which pairs an update lists depends on the last
     for (int k = 0; k < r.world.num_pairs(); ++k) {
       const PairState& p = r.world.pair(k);
-      if (p.within_influence && p.distance > 1e-3) pairs.push_back(k);
+      if (p.within_influence && p.distance > 1e-3) pairs.push_back(p);
     }
-    for (int k : pairs) {
+    for (const PairState& pair : pairs) {
       r.set(0, q.head(7));
       r.set(1, q.tail(7));
       r.world.update(r.data);
+      const int k = find_pair(r.world, pair.body_a, pair.body_b);
+      ASSERT_GE(k, 0);
       r.world.gradient(k, r.data, analytic);
       r.world.gradient(k, r.data, fdmode, GradientMode::kFiniteDifference, 1e-6);
       worst_mode = std::max(worst_mode, (analytic - fdmode).cwiseAbs().maxCoeff());
       for (int j = 0; j < 14; ++j) {
-        const double g1 = fd_distance(r, q, k, j, 1e-6);
-        const double g2 = fd_distance(r, q, k, j, 1e-5);
+        const double g1 = fd_distance(r, q, pair, j, 1e-6);
+        const double g2 = fd_distance(r, q, pair, j, 1e-5);
         if (std::abs(g1 - g2) > 1e-6) continue;  // not smooth here (closest feature switches)
         worst = std::max(worst, std::abs(analytic[j] - g1));
         ++compared;

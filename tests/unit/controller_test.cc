@@ -176,7 +176,7 @@ bool reachable(Controller& c, int arm, const Waypoint& goal, std::mt19937& rng) 
   auto clear = [&](const Eigen::VectorXd& q) {
     forward_kinematics(model, q, data[static_cast<std::size_t>(arm)]);
     CollisionWorld& world = c.collision_world();
-    world.update(data);
+    world.probe(data);  // not update(): the controller's next cycle links to its own last one
     for (int k = 0; k < world.num_pairs(); ++k) {
       if (world.pair(k).within_influence && world.pair(k).distance < c.settings().d_buff)
         return false;
@@ -391,13 +391,15 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 // Floors: what each seed gives with the goal search (README, closed-loop table), less about
 // 1 %; with the follower scenario 2 at T = 5 s seed 11 reached 74 (76 before) and scenario 3 at
 // T = 5 s seed 23 85 as before, with 37 statically reachable misses (34 before). Seed 23
-// was not used to set any parameter (follow_jerk was set on seed 11).
+// was not used to set any parameter (follow_jerk was set on seed 11). Scenario 3 at T = 15 s
+// seed 11: 114 reached, 21 statically reachable misses (0.844) since the oracle probes the world
+// instead of updating it (its updates had relinked the controller's rows to the oracle's pairs).
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
                          ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.98, 250},
                                            LoopCase{"scenario1_floor", 5.0, 11, 0.92, 250},
                                            LoopCase{"scenario2_sphere", 15.0, 11, 0.98, 250},
                                            LoopCase{"scenario2_sphere", 5.0, 11, 0.85, 250},
-                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.85, 600},
+                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.83, 600},
                                            LoopCase{"scenario3_two_arms", 5.0, 11, 0.7, 600},
                                            LoopCase{"scenario1_floor", 15.0, 23, 0.98, 250},
                                            LoopCase{"scenario1_floor", 5.0, 23, 0.89, 250},
