@@ -273,6 +273,7 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   row_distance_ = Eigen::VectorXd::Constant(m, kInf);
   row_hard_lb_ = Eigen::VectorXd::Zero(m);
   row_obstacle_rate_ = Eigen::VectorXd::Zero(m);
+  row_product_ = Eigen::VectorXd::Zero(m);
   row_pair_.assign(static_cast<std::size_t>(m), -1);
   pair_row_.assign(static_cast<std::size_t>(m), -1);
   previous_pair_row_.assign(static_cast<std::size_t>(m), -1);
@@ -715,11 +716,14 @@ bool Controller::project_follower() noexcept {
   return true;
 }
 
-bool Controller::rows_hold(const Eigen::VectorXd& v) const noexcept {
-  const auto A = qp_.A();
-  for (int r = 0; r < qp_.m(); ++r) {
-    const double av = A.row(r).dot(v);
-    if (!(av >= qp_.lbA()[r] && av <= qp_.ubA()[r])) return false;
+bool Controller::rows_hold(const Eigen::VectorXd& v) noexcept {
+  const int m = qp_.m();
+  auto av = row_product_.head(m);
+  av.noalias() = qp_.A() * v;  // by columns: a row of the column-major A is a strided gather
+  const auto lbA = qp_.lbA();
+  const auto ubA = qp_.ubA();
+  for (int r = 0; r < m; ++r) {
+    if (!(av[r] >= lbA[r] && av[r] <= ubA[r])) return false;
   }
   return true;
 }

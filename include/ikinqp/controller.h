@@ -262,7 +262,7 @@ class Controller {
   // fails (the cycle then solves qp_).
   bool follow_target() noexcept;
   bool project_follower() noexcept;  // v_follow_ onto qp_'s constraints (follow_qp_)
-  bool rows_hold(const Eigen::VectorXd& v) const noexcept;  // A v within [lbA, ubA]
+  bool rows_hold(const Eigen::VectorXd& v) noexcept;  // A v within [lbA, ubA]
   bool solve_softened() noexcept;
   void integrate(const Eigen::Ref<const Eigen::VectorXd>& v) noexcept;
   // Reach: spends the cycle's goal-search budget; before compute_kinematics (it uses the world).
@@ -295,6 +295,7 @@ class Controller {
   Eigen::VectorXd row_distance_;        // d of each collision row's pair this cycle [m]
   Eigen::VectorXd row_hard_lb_;         // each row's bound without collision_jerk [m/s]
   Eigen::VectorXd row_obstacle_rate_;   // d_dot of each row from the obstacles' motion [m/s]
+  Eigen::VectorXd row_product_;         // A v of rows_hold
   std::vector<int> row_pair_;           // collision row -> pair of the world's list
   std::vector<int> pair_row_;           // pair of this cycle -> row, -1: none
   std::vector<int> previous_pair_row_;  // the same for the previous cycle's pairs
