@@ -206,6 +206,16 @@ CollisionWorld::CollisionWorld(CollisionWorldConfig config)
     grid_next_.assign(entries, -1);
     grid_mover_.assign(entries, 0);
     grid_cell_key_.assign(entries, 0);
+    if (set_slots > 0) {
+      set_buckets_ = 16;
+      while (set_buckets_ < 2 * set_capacity_) set_buckets_ *= 2;
+      set_head_.assign(
+          static_cast<std::size_t>(config.obstacle_sets) * static_cast<std::size_t>(set_buckets_),
+          -1);
+      set_next_.assign(set_slots, -1);
+      set_cell_key_.assign(set_slots, 0);
+      set_large_.assign(set_slots, 0);
+    }
   }
 }
 
@@ -337,6 +347,7 @@ ObstacleStatus CollisionWorld::set_obstacle_set(int set, std::span<const Shape> 
   os.count = static_cast<int>(shapes.size());
   os.velocity = velocity;
   os.offset.setZero();
+  index_set(set);
   return ObstacleStatus::kOk;
 }
 
@@ -615,22 +626,40 @@ std::size_t cell_hash(std::uint64_t key) noexcept {
 // Below this many free obstacles, testing each against every link is cheaper than the grid.
 constexpr int kGridMinObstacles = 32;
 
+// Points farther out than this [m] (any coordinate) are kept out of the grids: a cell index must
+// fit an integer.
+constexpr double kGridExtent = 1e6;
+
+bool in_grid_extent(const Eigen::Vector3d& p) noexcept {
+  return p.cwiseAbs().maxCoeff() < kGridExtent;  // false for NaN too
+}
+
 }  // namespace
+
+std::int64_t CollisionWorld::cell_box(const Mover& mv, const Eigen::Vector3d& shift,
+                                      std::int64_t lo[3], std::int64_t hi[3]) const noexcept {
+  const Eigen::Vector3d widen = Eigen::Vector3d::Constant(mv.radius + grid_margin_);
+  const Eigen::Vector3d l = (mv.p0.cwiseMin(mv.p0 + mv.axis) - widen - shift) * inv_cell_;
+  const Eigen::Vector3d h = (mv.p0.cwiseMax(mv.p0 + mv.axis) + widen - shift) * inv_cell_;
+  std::int64_t cells = 1;
+  for (int i = 0; i < 3; ++i) {
+    lo[i] = floor_int(l[i]);
+    hi[i] = floor_int(h[i]);
+    cells *= hi[i] - lo[i] + 1;
+  }
+  return cells;
+}
 
 void CollisionWorld::build_grid() noexcept {
   ++grid_epoch_;
   grid_entries_ = 0;
   const std::size_t mask = grid_head_.size() - 1;
   for (int m = 0; m < static_cast<int>(movers_.size()); ++m) {
-    const Mover& mv = movers_[static_cast<std::size_t>(m)];
-    const Eigen::Vector3d widen = Eigen::Vector3d::Constant(mv.radius + grid_margin_);
-    const Eigen::Vector3d lo = (mv.p0.cwiseMin(mv.p0 + mv.axis) - widen) * inv_cell_;
-    const Eigen::Vector3d hi = (mv.p0.cwiseMax(mv.p0 + mv.axis) + widen) * inv_cell_;
-    const std::int64_t x0 = floor_int(lo.x()), y0 = floor_int(lo.y()), z0 = floor_int(lo.z());
-    const std::int64_t x1 = floor_int(hi.x()), y1 = floor_int(hi.y()), z1 = floor_int(hi.z());
-    for (std::int64_t x = x0; x <= x1; ++x) {
-      for (std::int64_t y = y0; y <= y1; ++y) {
-        for (std::int64_t z = z0; z <= z1; ++z) {
+    std::int64_t lo[3], hi[3];
+    cell_box(movers_[static_cast<std::size_t>(m)], Eigen::Vector3d::Zero(), lo, hi);
+    for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y) {
+        for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
           if (grid_entries_ >= static_cast<int>(grid_next_.size())) return;  // sized not to
           const std::uint64_t key = cell_key(x, y, z);
           const std::size_t b = cell_hash(key) & mask;
@@ -674,8 +703,82 @@ void CollisionWorld::test_movers(int object, const Eigen::Vector3d& centre,
   }
 }
 
-// Free obstacles (single ones and set primitives) against the links moved by a joint.
+// A primitive goes into the cell of its centre, unless it is larger than the grid's obstacle
+// radius or far out: those are listed apart and tested against every link.
+void CollisionWorld::index_set(int set) noexcept {
+  if (set_head_.empty()) return;
+  ObstacleSet& os = sets_[static_cast<std::size_t>(set)];
+  const auto first = static_cast<std::size_t>(set) * static_cast<std::size_t>(set_capacity_);
+  int* head =
+      set_head_.data() + static_cast<std::size_t>(set) * static_cast<std::size_t>(set_buckets_);
+  std::fill(head, head + set_buckets_, -1);
+  const std::size_t mask = static_cast<std::size_t>(set_buckets_) - 1;
+  os.large = 0;
+  for (int i = 0; i < os.count; ++i) {
+    const std::size_t e = first + static_cast<std::size_t>(i);
+    const Eigen::Vector3d centre = set_bounds_[e].head<3>();
+    if (set_bounds_[e][3] > grid_radius_ || !in_grid_extent(centre)) {
+      set_large_[first + static_cast<std::size_t>(os.large++)] = i;
+      continue;
+    }
+    const Eigen::Vector3d c = centre * inv_cell_;
+    const std::uint64_t key = cell_key(floor_int(c.x()), floor_int(c.y()), floor_int(c.z()));
+    const std::size_t b = cell_hash(key) & mask;
+    set_cell_key_[e] = key;
+    set_next_[e] = head[b];
+    head[b] = i;
+  }
+}
+
+// The primitives of a set in the cells each link's box touches (in the set's frame as given:
+// the set has moved by its offset since): every primitive within d_infl of a link is found once
+// by it, and the far ones are never read.
+void CollisionWorld::query_set(int set) noexcept {
+  const ObstacleSet& os = sets_[static_cast<std::size_t>(set)];
+  const auto first = static_cast<std::size_t>(set) * static_cast<std::size_t>(set_capacity_);
+  const int* head =
+      set_head_.data() + static_cast<std::size_t>(set) * static_cast<std::size_t>(set_buckets_);
+  const std::size_t mask = static_cast<std::size_t>(set_buckets_) - 1;
+  for (const Mover& mv : movers_) {
+    std::int64_t lo[3], hi[3];
+    cell_box(mv, os.offset, lo, hi);
+    for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y) {
+        for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
+          const std::uint64_t key = cell_key(x, y, z);
+          for (int i = head[cell_hash(key) & mask]; i >= 0;
+               i = set_next_[first + static_cast<std::size_t>(i)]) {
+            const std::size_t e = first + static_cast<std::size_t>(i);
+            if (set_cell_key_[e] != key) continue;  // another cell, same bucket
+            const Eigen::Vector4d& b = set_bounds_[e];
+            const double lower =
+                segment_distance(mv.p0, mv.axis, b.head<3>() + os.offset) - mv.radius - b[3];
+            if (lower < d_infl_) offer(mv.object, set_object(set, i), lower);
+          }
+        }
+      }
+    }
+  }
+  for (int k = 0; k < os.large; ++k) {
+    const int i = set_large_[first + static_cast<std::size_t>(k)];
+    const Eigen::Vector4d& b = set_bounds_[first + static_cast<std::size_t>(i)];
+    test_movers(set_object(set, i), b.head<3>() + os.offset, b[3]);
+  }
+}
+
+// Free obstacles (single ones and set primitives) against the links moved by a joint. A set
+// with more primitives than the cells the links touch is looked up from the links (query_set);
+// the other obstacles look up the links' grid, one cell each, when there are enough of them.
 void CollisionWorld::collect_obstacle_pairs() noexcept {
+  std::int64_t link_cells = 0;
+  const bool set_grids = !set_head_.empty();
+  if (set_grids) {
+    std::int64_t lo[3], hi[3];
+    for (const Mover& mv : movers_) link_cells += cell_box(mv, Eigen::Vector3d::Zero(), lo, hi);
+  }
+  const auto by_set_grid = [&](const ObstacleSet& os) {
+    return set_grids && os.count > link_cells && in_grid_extent(os.offset);
+  };
   int free = 0;
   for (int s = 0; s < static_cast<int>(slots_.size()); ++s) {
     free += slots_[static_cast<std::size_t>(s)].used &&
@@ -683,12 +786,11 @@ void CollisionWorld::collect_obstacle_pairs() noexcept {
                 ? 1
                 : 0;
   }
-  for (const ObstacleSet& os : sets_) free += os.count;
-  if (free == 0) return;
+  for (const ObstacleSet& os : sets_) free += by_set_grid(os) ? 0 : os.count;
   const bool grid = !grid_head_.empty() && free >= kGridMinObstacles;
   if (grid) build_grid();
   const auto visit = [&](int object, const Eigen::Vector3d& centre, double radius) {
-    if (grid && radius <= grid_radius_) {
+    if (grid && radius <= grid_radius_ && in_grid_extent(centre)) {
       query_grid(object, centre, radius);
     } else {
       test_movers(object, centre, radius);
@@ -701,6 +803,10 @@ void CollisionWorld::collect_obstacle_pairs() noexcept {
   }
   for (int set = 0; set < num_obstacle_sets(); ++set) {
     const ObstacleSet& os = sets_[static_cast<std::size_t>(set)];
+    if (by_set_grid(os)) {
+      query_set(set);
+      continue;
+    }
     const auto first = static_cast<std::size_t>(set) * static_cast<std::size_t>(set_capacity_);
     for (int i = 0; i < os.count; ++i) {
       const Eigen::Vector4d& bound = set_bounds_[first + static_cast<std::size_t>(i)];

@@ -5,7 +5,9 @@
 // The pairs of an update are the ones the broad phase found possibly within the influence
 // distance: link-link and link-world pairs from a list fixed at set-up (bounding spheres), and
 // links against runtime obstacles through a hash grid of the links rebuilt every update, so a far
-// obstacle costs one cell look-up. A pair of the fixed list is not even bounded while its bodies
+// obstacle costs one cell look-up; a set with more primitives than the links have cells is
+// looked up from the links instead, in a grid of its own built when it is set, so its far
+// primitives cost nothing at all. A pair of the fixed list is not even bounded while its bodies
 // have not moved, since it was last found apart, by enough to come within the influence distance
 // (each body sums how far any of its points can have moved), so a far link costs a subtraction.
 // Their number varies per update within pair_capacity; when more are near, the ones with the
@@ -208,6 +210,7 @@ class CollisionWorld {
   };
   struct ObstacleSet {
     int count = 0;
+    int large = 0;  // primitives above grid_obstacle_radius (or far out): not in its grid
     Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // [m/s]
     Eigen::Vector3d offset = Eigen::Vector3d::Zero();    // moved since set [m]
   };
@@ -236,6 +239,12 @@ class CollisionWorld {
   void collect_attached_pairs() noexcept;
   void collect_obstacle_pairs() noexcept;
   void build_grid() noexcept;
+  // Cells [lo, hi] a mover's segment box, widened by its radius and grid_margin_, touches, in a
+  // frame shifted by `shift` [m]; returns their number.
+  std::int64_t cell_box(const Mover& mv, const Eigen::Vector3d& shift, std::int64_t lo[3],
+                        std::int64_t hi[3]) const noexcept;
+  void index_set(int set) noexcept;  // its grid, at set time
+  void query_set(int set) noexcept;  // its primitives near the movers
   void query_grid(int object, const Eigen::Vector3d& centre, double radius) noexcept;
   void test_movers(int object, const Eigen::Vector3d& centre, double radius) noexcept;
   // Keeps the pair_capacity smallest bounds.
@@ -254,7 +263,14 @@ class CollisionWorld {
   std::vector<ObstacleSet> sets_;
   std::vector<Shape> set_shapes_;            // sets_ x set_capacity_, as given
   std::vector<Eigen::Vector4d> set_bounds_;  // centre [m] and bounding radius, as given
-  std::vector<Candidate> candidates_;        // capacity pair_capacity
+  // Per set, a hash grid of its primitives' centres as given (cell_ wide): set_buckets_ chain
+  // heads each, then per primitive its chain link and cell key; the large ones listed apart.
+  int set_buckets_ = 0;
+  std::vector<int> set_head_;
+  std::vector<int> set_next_;
+  std::vector<std::uint64_t> set_cell_key_;
+  std::vector<int> set_large_;
+  std::vector<Candidate> candidates_;  // capacity pair_capacity
   int num_candidates_ = 0;
   bool heap_ = false;  // candidates_ is a max-heap of bounds (the list overflowed)
   std::vector<PairState> state_;

@@ -155,13 +155,15 @@ std::vector<Shape> random_obstacles(std::mt19937& rng, int count) {
 
 // The broad phase (grid, bounds, capacity large enough) against brute force: the same world
 // without a broad phase, and the test's own signed distances of every link against every set
-// primitive, while obstacle sets are replaced (appear, vanish, change size) and move.
+// primitive, while obstacle sets are replaced (appear, vanish, change size) and move. Set 0 holds
+// up to 1500 primitives, more than the cells the links touch, so it is also looked up from the
+// links through its own grid; the others go through the links' grid.
 TEST(CollisionWorld, BroadPhaseNeverDropsAPairWithinInfluence) {
   constexpr double kInfl = 0.15;
   auto config = [&](bool broad) {
     CollisionWorldConfig c = two_arm_config(3, kInfl, broad);
     c.obstacle_sets = 3;
-    c.obstacle_set_capacity = 200;
+    c.obstacle_set_capacity = 1500;
     c.pair_capacity = broad ? 2048 : 0;
     return c;
   };
@@ -188,7 +190,7 @@ TEST(CollisionWorld, BroadPhaseNeverDropsAPairWithinInfluence) {
   for (int trial = 0; trial < 120; ++trial) {
     if (trial % 4 == 0) {  // a new frame for one set: appears, changes size or vanishes
       const int s = static_cast<int>(rng() % 3);
-      const int count = trial % 24 == 8 ? 0 : static_cast<int>(rng() % 201);
+      const int count = trial % 24 == 8 ? 0 : static_cast<int>(rng() % (s == 0 ? 1501 : 201));
       sets[static_cast<std::size_t>(s)] = random_obstacles(rng, count);
       velocity[static_cast<std::size_t>(s)] =
           trial % 8 == 0 ? Eigen::Vector3d(0.3, -0.2, 0.1) : Eigen::Vector3d::Zero();
