@@ -13,6 +13,11 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // A fixed pair is skipped only this far beyond d_infl [m]: the distance it was found at carries
 // the narrow phase's tolerance, and the travel sums their rounding.
 constexpr double kCoherenceMargin = 1e-6;
+// The travel sums start again from zero (every fixed pair bounded afresh) after this many updates
+// or this far [m], so their rounding stays far below kCoherenceMargin: at most 2^20 additions of
+// half an ulp of 1e3 m, 6e-8 m.
+constexpr std::int64_t kTravelUpdates = std::int64_t{1} << 20;
+constexpr double kTravelLength = 1e3;
 
 // An upper bound of how far any point of a shape moves from its world pose `from` to `to` [m]:
 // a capsule's by its segment's ends (the same ball sweeps both), a sphere's by its centre, any
@@ -415,11 +420,17 @@ void CollisionWorld::probe(std::span<const ArmData> data) noexcept {
 }
 
 void CollisionWorld::add_travel() noexcept {
+  double longest = 0.0;
   for (const int i : link_objects_) {
     Object& o = objects_[static_cast<std::size_t>(i)];
     o.travel += travel_bound(o.world, o.radius, o.travel_pose, o.world.pose);
     o.travel_pose = o.world.pose;
+    longest = std::fmax(longest, o.travel);
   }
+  if (++travel_updates_ < kTravelUpdates && longest < kTravelLength) return;
+  travel_updates_ = 0;
+  for (const int i : link_objects_) objects_[static_cast<std::size_t>(i)].travel = 0.0;
+  for (Pair& p : fixed_pairs_) p.lower = -kInf;  // bounded again in this update
 }
 
 void CollisionWorld::collect(std::span<const ArmData> data, bool coherent) noexcept {

@@ -290,9 +290,10 @@ class CollisionWorld {
   int grid_entries_ = 0;
   std::uint32_t grid_epoch_ = 0;
   double cell_ = 0.4;
-  double inv_cell_ = 2.5;     // 1 / cell_: a cell index is a product, not a division [1/m]
-  double grid_margin_ = 0.0;  // d_infl + the largest radius of an obstacle in the grid
-  double grid_radius_ = 0.1;  // that radius [m]
+  double inv_cell_ = 2.5;            // 1 / cell_: a cell index is a product, not a division [1/m]
+  double grid_margin_ = 0.0;         // d_infl + the largest radius of an obstacle in the grid
+  double grid_radius_ = 0.1;         // that radius [m]
+  std::int64_t travel_updates_ = 0;  // updates since the travel sums started from zero
   int set_capacity_ = 0;
   int first_slot_object_ = 0;
   int dof_ = 0;

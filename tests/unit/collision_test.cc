@@ -267,8 +267,9 @@ TEST(CollisionWorld, BroadPhaseNeverDropsAPairWithinInfluence) {
 // Between updates a fixed pair (links, the floor) is skipped while its bodies cannot have come
 // within d_infl since it was last found apart. Two arms sweep their joints at up to 1.5 rad/s
 // for 1 ms steps, with a jump to a random configuration every 700 steps (a resync) and probes of
-// other configurations in between (a goal check): every pair a world without a broad phase finds
-// within d_infl is there with the same distance, and the skip saves narrow-phase work.
+// other configurations in between (a goal check), and for 1400 steps they shake by 2 rad a step,
+// far enough for the travel sums to start again from zero (1 km): every pair a world without a
+// broad phase finds within d_infl is there with the same distance, and the skip saves work.
 TEST(CollisionWorld, FarFixedPairsAreSkippedWithoutLosingAPairWithinInfluence) {
   constexpr double kInfl = 0.15;
   Rig coherent(two_arm_config(0, kInfl, true)), full(two_arm_config(0, kInfl, false));
@@ -283,15 +284,18 @@ TEST(CollisionWorld, FarFixedPairsAreSkippedWithoutLosingAPairWithinInfluence) {
       });
     }
   };
+  constexpr int kSteps = 5600;
   long within = 0, checked_coherent = 0, checked_fresh = 0;
-  for (int step = 0; step < 3500; ++step) {
+  for (int step = 0; step < kSteps; ++step) {
     if (step % 700 == 0) jump();
     const double t = 1e-3 * step;
+    const bool shake = step >= 3500 && step < 4900;
     for (int a = 0; a < 2; ++a) {
       const ArmModel& m = coherent.world.arm(a);
       Eigen::VectorXd q = centre[static_cast<std::size_t>(a)];
       for (int j = 0; j < m.dof(); ++j) {  // amplitude 1 rad at 1.5 rad/s: speed up to 1.5 rad/s
-        q[j] += std::sin(1.5 * t + phase[static_cast<std::size_t>(a)][j]);
+        q[j] +=
+            shake ? 2.0 * (step % 2) : std::sin(1.5 * t + phase[static_cast<std::size_t>(a)][j]);
         if (!m.joint(j).continuous) q[j] = std::clamp(q[j], m.q_min()[j], m.q_max()[j]);
       }
       for (Rig* r : {&coherent, &full, &fresh}) r->set(a, q);
@@ -320,9 +324,9 @@ TEST(CollisionWorld, FarFixedPairsAreSkippedWithoutLosingAPairWithinInfluence) {
     }
   }
   std::printf("narrow-phase pairs per update: skipping %.1f, bounding all %.1f; within %.1f\n",
-              static_cast<double>(checked_coherent) / 3500,
-              static_cast<double>(checked_fresh) / 3500, static_cast<double>(within) / 3500);
-  EXPECT_GT(within, 3500);
+              static_cast<double>(checked_coherent) / kSteps,
+              static_cast<double>(checked_fresh) / kSteps, static_cast<double>(within) / kSteps);
+  EXPECT_GT(within, kSteps);
   EXPECT_LT(checked_coherent, checked_fresh * 9 / 10);
 }
 
