@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
@@ -170,10 +171,9 @@ void count_waypoint_outcomes(const Log& log, Summary& s) {
       const std::int64_t ended = st.waypoint_ends[i] - seen[i];
       seen[i] = st.waypoint_ends[i];
       if (ended <= 0) continue;
-      const int o = st.waypoint_outcome[i];
-      if (o >= 0 && o < static_cast<int>(s.waypoint_outcomes.size())) {
-        ++s.waypoint_outcomes[static_cast<std::size_t>(o)];
-      }
+      // An int8 code: a negative one (a corrupt log) wraps above every valid one.
+      const auto o = static_cast<std::size_t>(static_cast<std::uint8_t>(st.waypoint_outcome[i]));
+      if (o < s.waypoint_outcomes.size()) ++s.waypoint_outcomes[o];
       s.waypoint_outcomes_unseen += ended - 1;  // only the newest is in this STATUS
     }
   }
