@@ -140,11 +140,15 @@ void Simulator::step() {
   if (!state_.contacts.empty()) ++state_.contact_steps;
 }
 
+double Simulator::control_period(double dt) const {
+  return std::max(dt, 1.0 / scenario_.rate);
+}
+
 void Simulator::extrapolate_target(double dt) {
   // A step with no new command (one late in real time) moves the target on at its velocity, for
   // up to kLateCommandPeriods periods: the late command then lands near it, and the servo sees
   // no step. Lockstep applies a command before every step.
-  const double period = std::max(dt, 1.0 / scenario_.rate);
+  const double period = control_period(dt);
   const bool late = steps_since_command_ > 0 && !state_.holding &&
                     steps_since_command_ * dt <= kLateCommandPeriods * period * (1.0 + 1e-9);
   ++steps_since_command_;
@@ -159,7 +163,7 @@ void Simulator::follow_target(double dt) {
   // the URDF velocity limit and the scenario's acceleration limit, so the servo is never asked to
   // catch up faster than the arm may move, and the applied reference never steps; it is followed
   // again once near and at the command's speed.
-  const double period = std::max(dt, 1.0 / scenario_.rate);
+  const double period = control_period(dt);
   const double a = scenario_.controller.acceleration_limit > 0.0
                        ? scenario_.controller.acceleration_limit
                        : kCatchUpAcceleration;

@@ -74,6 +74,7 @@ class Simulator {
 
  private:
   void update_state();
+  double control_period(double dt) const;  // [s], at least one physics step dt
   void extrapolate_target(double dt);
   void follow_target(double dt);  // q_ref_ toward target_q_ within velocity, acceleration limits
 

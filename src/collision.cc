@@ -661,6 +661,15 @@ std::int64_t CollisionWorld::cell_box(const Mover& mv, const Eigen::Vector3d& sh
   return cells;
 }
 
+std::uint64_t CollisionWorld::cell_of(const Eigen::Vector3d& p) const noexcept {
+  const Eigen::Vector3d c = p * inv_cell_;
+  return cell_key(floor_int(c.x()), floor_int(c.y()), floor_int(c.z()));
+}
+
+int* CollisionWorld::set_heads(int set) noexcept {
+  return set_head_.data() + static_cast<std::size_t>(set) * static_cast<std::size_t>(set_buckets_);
+}
+
 void CollisionWorld::build_grid() noexcept {
   ++grid_epoch_;
   grid_entries_ = 0;
@@ -691,8 +700,7 @@ void CollisionWorld::build_grid() noexcept {
 
 // The links in the obstacle's cell: each link is there once if the obstacle can be within d_infl.
 void CollisionWorld::query_grid(int object, const Eigen::Vector3d& centre, double radius) noexcept {
-  const Eigen::Vector3d c = centre * inv_cell_;
-  const std::uint64_t key = cell_key(floor_int(c.x()), floor_int(c.y()), floor_int(c.z()));
+  const std::uint64_t key = cell_of(centre);
   const std::size_t b = cell_hash(key) & (grid_head_.size() - 1);
   if (grid_stamp_[b] != grid_epoch_) return;
   for (int e = grid_head_[b]; e >= 0; e = grid_next_[static_cast<std::size_t>(e)]) {
@@ -720,8 +728,7 @@ void CollisionWorld::index_set(int set) noexcept {
   if (set_head_.empty()) return;
   ObstacleSet& os = sets_[static_cast<std::size_t>(set)];
   const auto first = static_cast<std::size_t>(set) * static_cast<std::size_t>(set_capacity_);
-  int* head =
-      set_head_.data() + static_cast<std::size_t>(set) * static_cast<std::size_t>(set_buckets_);
+  int* head = set_heads(set);
   std::fill(head, head + set_buckets_, -1);
   const std::size_t mask = static_cast<std::size_t>(set_buckets_) - 1;
   os.large = 0;
@@ -732,8 +739,7 @@ void CollisionWorld::index_set(int set) noexcept {
       set_large_[first + static_cast<std::size_t>(os.large++)] = i;
       continue;
     }
-    const Eigen::Vector3d c = centre * inv_cell_;
-    const std::uint64_t key = cell_key(floor_int(c.x()), floor_int(c.y()), floor_int(c.z()));
+    const std::uint64_t key = cell_of(centre);
     const std::size_t b = cell_hash(key) & mask;
     set_cell_key_[e] = key;
     set_next_[e] = head[b];
@@ -747,8 +753,7 @@ void CollisionWorld::index_set(int set) noexcept {
 void CollisionWorld::query_set(int set) noexcept {
   const ObstacleSet& os = sets_[static_cast<std::size_t>(set)];
   const auto first = static_cast<std::size_t>(set) * static_cast<std::size_t>(set_capacity_);
-  const int* head =
-      set_head_.data() + static_cast<std::size_t>(set) * static_cast<std::size_t>(set_buckets_);
+  const int* head = set_heads(set);
   const std::size_t mask = static_cast<std::size_t>(set_buckets_) - 1;
   for (const Mover& mv : movers_) {
     std::int64_t lo[3], hi[3];
@@ -782,7 +787,9 @@ void CollisionWorld::query_set(int set) noexcept {
 // the other obstacles look up the links' grid, one cell each, when there are enough of them.
 void CollisionWorld::collect_obstacle_pairs() noexcept {
   std::int64_t link_cells = 0;
-  const bool set_grids = !set_head_.empty();
+  const bool set_grids =
+      !set_head_.empty() &&
+      std::any_of(sets_.begin(), sets_.end(), [](const ObstacleSet& os) { return os.count > 0; });
   if (set_grids) {
     std::int64_t lo[3], hi[3];
     for (const Mover& mv : movers_) link_cells += cell_box(mv, Eigen::Vector3d::Zero(), lo, hi);

@@ -243,6 +243,8 @@ class CollisionWorld {
   // frame shifted by `shift` [m]; returns their number.
   std::int64_t cell_box(const Mover& mv, const Eigen::Vector3d& shift, std::int64_t lo[3],
                         std::int64_t hi[3]) const noexcept;
+  std::uint64_t cell_of(const Eigen::Vector3d& p) const noexcept;  // the grid cell holding p [m]
+  int* set_heads(int set) noexcept;  // the chain heads of a set's grid
   void index_set(int set) noexcept;  // its grid, at set time
   void query_set(int set) noexcept;  // its primitives near the movers
   void query_grid(int object, const Eigen::Vector3d& centre, double radius) noexcept;

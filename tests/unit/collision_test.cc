@@ -78,6 +78,29 @@ int find_pair(const CollisionWorld& w, const BodyRef& a, const BodyRef& b) {
   return -1;
 }
 
+// Every pair `full` (no broad phase) finds within d_infl is in `w` within d_infl, at the same
+// distance (`exact`: to the bit, else to 4 ulp); returns how many, or -1 at the first one `w`
+// lacks or has beyond d_infl.
+int expect_pairs_within_influence(const CollisionWorld& full, const CollisionWorld& w, bool exact) {
+  int within = 0;
+  for (int k = 0; k < full.num_pairs(); ++k) {
+    const PairState& f = full.pair(k);
+    if (!f.within_influence) continue;
+    ++within;
+    const int kw = find_pair(w, f.body_a, f.body_b);
+    if (kw < 0 || !w.pair(kw).within_influence) {
+      ADD_FAILURE() << "pair " << k << (kw < 0 ? " missing" : " beyond d_infl");
+      return -1;
+    }
+    if (exact) {
+      EXPECT_EQ(w.pair(kw).distance, f.distance) << "pair " << k;
+    } else {
+      EXPECT_DOUBLE_EQ(w.pair(kw).distance, f.distance) << "pair " << k;
+    }
+  }
+  return within;
+}
+
 TEST(CollisionWorld, Gen3SelfPairs) {
   CollisionWorldConfig c;
   c.arms = {gen3_spec()};
@@ -211,15 +234,9 @@ TEST(CollisionWorld, BroadPhaseNeverDropsAPairWithinInfluence) {
     ASSERT_EQ(broad.world.pairs_dropped(), 0);
     checked_broad += broad.world.pairs_checked();
     checked_full += full.world.pairs_checked();
-    for (int k = 0; k < full.world.num_pairs(); ++k) {
-      const PairState& f = full.world.pair(k);
-      if (!f.within_influence) continue;
-      ++within;
-      const int kb = find_pair(broad.world, f.body_a, f.body_b);
-      ASSERT_GE(kb, 0) << "trial " << trial << " pair " << k;
-      ASSERT_TRUE(broad.world.pair(kb).within_influence);
-      EXPECT_DOUBLE_EQ(broad.world.pair(kb).distance, f.distance);
-    }
+    const int near = expect_pairs_within_influence(full.world, broad.world, false);
+    ASSERT_GE(near, 0) << "trial " << trial;
+    within += near;
     // The test's own distances: every link a joint moves against every set primitive.
     for (int a = 0; a < 2; ++a) {
       const ArmModel& m = broad.world.arm(a);
@@ -313,15 +330,9 @@ TEST(CollisionWorld, FarFixedPairsAreSkippedWithoutLosingAPairWithinInfluence) {
     fresh.world.probe(fresh.data);
     checked_coherent += coherent.world.pairs_checked();
     checked_fresh += fresh.world.pairs_checked();
-    for (int k = 0; k < full.world.num_pairs(); ++k) {
-      const PairState& f = full.world.pair(k);
-      if (!f.within_influence) continue;
-      ++within;
-      const int kc = find_pair(coherent.world, f.body_a, f.body_b);
-      ASSERT_GE(kc, 0) << "step " << step << " pair " << k;
-      ASSERT_TRUE(coherent.world.pair(kc).within_influence);
-      EXPECT_EQ(coherent.world.pair(kc).distance, f.distance);
-    }
+    const int near = expect_pairs_within_influence(full.world, coherent.world, true);
+    ASSERT_GE(near, 0) << "step " << step;
+    within += near;
   }
   std::printf("narrow-phase pairs per update: skipping %.1f, bounding all %.1f; within %.1f\n",
               static_cast<double>(checked_coherent) / kSteps,
