@@ -139,9 +139,10 @@ counter() { nsx "$1" cat "/sys/class/net/$2/statistics/$3"; }
 # start NS NAME COMMAND...: a service in namespace NS under a 240 s timeout, output to $tmp/NAME.txt
 start() {
   local ns=$1 name=$2; shift 2
-  # Not through nsx: $! must be the service's own pid (ip netns exec and timeout exec in place;
-  # timeout passes SIGTERM on to the service).
-  ip netns exec "$ns" timeout --kill-after=3 240 "$@" > "$tmp/$name.txt" 2>&1 &
+  # Not through nsx: $! must be the service's own pid (ip netns exec execs in place; timeout
+  # passes SIGTERM on to the service). --foreground: the service gets our SIGTERM once, not again
+  # through its process group (a second one can kill lcm-logger; see rt-logger).
+  ip netns exec "$ns" timeout --foreground --kill-after=3 240 "$@" > "$tmp/$name.txt" 2>&1 &
   pids+=($!) names+=("$name")
 }
 
@@ -291,9 +292,9 @@ awk -v a="${tracking_of[one_host]}" -v b="${tracking_of[two_hosts]}" 'BEGIN { ex
 # 3. Two hosts, ttl=0: the same namespaces, nothing may cross.
 b_rx0=$(counter "$nsb" ikq1 rx_packets) a_rx0=$(counter "$nsa" ikq0 rx_packets)
 start "$nsa" ttl0.sim "$sim" --config "$remote" --lockstep --lcm-url "$url0"
-start "$nsa" ttl0.logger_a lcm-logger -q -f --lcm-url="$url0" "$tmp/ttl0_a.lcmlog"
+start "$nsa" ttl0.logger_a "$(dirname "$0")/rt-logger" "$url0" "$tmp/ttl0_a.lcmlog"
 start "$nsb" ttl0.daemon "$daemon" --config "$remote" --lockstep --lcm-url "$url0"
-start "$nsb" ttl0.logger_b lcm-logger -q -f --lcm-url="$url0" "$tmp/ttl0_b.lcmlog"
+start "$nsb" ttl0.logger_b "$(dirname "$0")/rt-logger" "$url0" "$tmp/ttl0_b.lcmlog"
 sleep 4
 stop_pids
 [ -z "$service_errors" ] || fail "ttl0: services ended with an error:$service_errors"
