@@ -1,5 +1,5 @@
 // Kinematics of one Kinova Gen3 (config/gen3/gen3.urdf): FK + end-effector Jacobian, FK + every
-// link Jacobian.
+// link Jacobian, and one cycle's goal search (GoalIk, the controller's budget of 20 iterations).
 #include <benchmark/benchmark.h>
 
 #include <fstream>
@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "ikinqp/goal_ik.h"
 #include "ikinqp/kinematics.h"
 
 namespace {
@@ -65,6 +66,23 @@ void BM_FkOnly(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_FkOnly);
+
+// A goal 2 m out: no seed converges, so every iteration runs in full, as in the cycles of a search
+// for an unreachable waypoint (the controller's costliest kind).
+void BM_GoalIk20Iterations(benchmark::State& state) {
+  const ikinqp::ArmModel arm = gen3();
+  ikinqp::GoalIk ik(arm, ikinqp::GoalIkSettings{});
+  Eigen::Isometry3d goal = Eigen::Isometry3d::Identity();
+  goal.translation() = Eigen::Vector3d(2.0, 0.0, 0.5);
+  const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(7);
+  ik.start(goal, q0, q0);
+  for (auto _ : state) {
+    int budget = 20;
+    if (ik.step(budget) == ikinqp::GoalIkEvent::kExhausted) ik.start(goal, q0, q0);
+    benchmark::DoNotOptimize(ik.candidate().data());
+  }
+}
+BENCHMARK(BM_GoalIk20Iterations);
 
 }  // namespace
 

@@ -44,6 +44,9 @@ constexpr double kJerkCap = 20.0;
 // climbs out on the rows' own terms: a lagging follower, pushed out by the rows' projection,
 // overshot escape_speed by 10 %. Pairs at d_buff to rounding keep the follower. [m]
 constexpr double kFollowerDepth = 1e-3;
+// A one-row proof of infeasibility (row_outside_bounds) must miss by this many times the solver's
+// feasibility tolerance: a QP the solver could call solved is never skipped.
+constexpr double kProofMargin = 100.0;
 
 // Distance covered toward a limit from speed v and acceleration a (both positive toward it)
 // until rest: jerk -j to the peak deceleration (at most b.deceleration, held if needed), then +j
@@ -801,6 +804,7 @@ CycleOutcome Controller::update(const CycleInput& input) noexcept {
   stats_.num_time_caps = 0;
   stats_.follow_projected = false;
   solves_ = 0;
+  solve_failed_ = false;
   replayed_caps_ = input.time_caps;
   if (!apply_tracking_policy(input)) solve_cycle(start);
   replayed_caps_ = {};
@@ -888,12 +892,21 @@ QpStatus Controller::run_solver(QpSolver& solver, const QpProblem& qp) noexcept 
   static_assert(kMaxSolvesPerCycle ==
                 2 + 1 + std::size(kJerkScales) + std::size(kAccelerationScales) + 1);
   const int index = solves_++;
+  // The retries of a relaxed cycle mostly fail as the first solve did, on a row its bounds
+  // cannot reach: proved in O(mn) instead of a solve (4 us for two arms). The solver forgets its
+  // warm start, as after an infeasible solve, so the solves that follow are the same.
+  if (solve_failed_ &&
+      row_outside_bounds(qp, kProofMargin * solver.settings().feasibility_tolerance) >= 0) {
+    solver.reset_warm_start();
+    return QpStatus::kInfeasible;
+  }
   int cap_step = -1;
   for (const SolveTimeCap& cap : replayed_caps_) {
     if (cap.solve == index) cap_step = cap.step;
   }
   const QpStatus status = solver.solve(qp, cap_step);
   stats_.solve_time += solver.result().solve_time;
+  if (status != QpStatus::kOptimal) solve_failed_ = true;
   if (status == QpStatus::kTimeLimit && stats_.num_time_caps < kMaxSolvesPerCycle) {
     stats_.time_caps[static_cast<std::size_t>(stats_.num_time_caps++)] = {index,
                                                                           solver.result().steps};

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <limits>
 
 namespace ikinqp {
@@ -32,6 +33,31 @@ void QpProblem::clear_bounds() noexcept {
   ub().setConstant(kInf);
   lbA().setConstant(-kInf);
   ubA().setConstant(kInf);
+}
+
+int row_outside_bounds(const QpProblem& qp, double margin) noexcept {
+  const auto A = qp.A();
+  const auto lb = qp.lb();
+  const auto ub = qp.ub();
+  for (int i = 0; i < qp.m(); ++i) {
+    const double lo = qp.lbA()[i];
+    const double hi = qp.ubA()[i];
+    if (lo == -kInf && hi == kInf) continue;
+    double largest = 0.0;   // max of a_i'x over the bounds
+    double smallest = 0.0;  // min
+    double scale = 1.0;
+    for (int j = 0; j < qp.n(); ++j) {
+      const double a = A(i, j);
+      if (a == 0.0) continue;
+      largest += a > 0.0 ? a * ub[j] : a * lb[j];
+      smallest += a > 0.0 ? a * lb[j] : a * ub[j];
+      scale += std::abs(a) * std::fmax(1.0, std::fmax(std::abs(lb[j]), std::abs(ub[j])));
+    }
+    // An infinite bound makes its sum infinite (never below lo) or NaN: no proof either way.
+    if (largest < lo - margin * (scale + std::abs(lo))) return i;
+    if (smallest > hi + margin * (scale + std::abs(hi))) return i;
+  }
+  return -1;
 }
 
 }  // namespace ikinqp

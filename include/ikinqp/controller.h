@@ -234,7 +234,8 @@ class Controller {
   bool apply_tracking_policy(const CycleInput& input) noexcept;
   void solve_cycle(std::chrono::steady_clock::time_point start) noexcept;
   QpStatus solve_qp() noexcept;  // solver_ on qp_, through run_solver
-  // Every solve of a cycle: numbered, timed, its time cap recorded or (replay) given back.
+  // Every solve of a cycle: numbered, timed, its time cap recorded or (replay) given back; after
+  // a failed one, skipped when one row and the bounds prove its QP infeasible.
   QpStatus run_solver(QpSolver& solver, const QpProblem& qp) noexcept;
   QpStatus relax_jerk(QpStatus status, CycleOutcome entry) noexcept;
   QpStatus relax_acceleration(CycleOutcome entry) noexcept;
@@ -310,6 +311,7 @@ class Controller {
   bool smooth_active_ = false;
   int smooth_joints_relaxed_ = 0;
   int solves_ = 0;                                 // solves so far in this cycle
+  bool solve_failed_ = false;                      // one of them ended other than kOptimal
   std::span<const SolveTimeCap> replayed_caps_{};  // CycleInput::time_caps of this cycle
   std::vector<ArmData> check_data_;                // goal configurations' kinematics for goal_clear
   std::vector<char> arm_inside_;                   // per arm: a pair below d_buff this cycle

@@ -58,4 +58,10 @@ class QpProblem {
   Eigen::VectorXd ubA_;
 };
 
+// A row that the bounds alone keep out of its range: over lb <= x <= ub, the largest a_i'x is
+// below lbA_i, or the smallest above ubA_i, by more than `margin` times the magnitudes involved
+// (1 + |bound| + sum_j |a_ij| max(1, |lb_j|, |ub_j|)). The row and the bounds then prove the QP
+// infeasible (a Farkas certificate), however tolerant the solver. -1 when no single row does.
+int row_outside_bounds(const QpProblem& qp, double margin) noexcept;
+
 }  // namespace ikinqp

@@ -2,7 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
+#include <random>
+
+#include "ikinqp/qp_solver.h"
 
 namespace ikinqp {
 namespace {
@@ -42,6 +47,73 @@ TEST(QpProblem, ResizeKeepsStorageAndViewsHaveActiveSize) {
   p.lb().setZero();
   p.clear_bounds();
   EXPECT_TRUE((view.lb().array() == -kInf).all());
+}
+
+TEST(QpProblem, RowOutsideBoundsFindsARowTheBoundsCannotReach) {
+  QpProblem p(2, 3);
+  p.lb().setZero();
+  p.ub().setOnes();
+  p.A() << 1, 0,  //
+      1, 1,       //
+      1, -1;
+  p.lbA() << 0.5, 2.0, -kInf;  // row 1 reaches 2 at (1, 1) exactly
+  p.ubA() << kInf, kInf, 0.0;
+  EXPECT_EQ(row_outside_bounds(p, 1e-8), -1);
+  p.lbA()[1] = 2.0 + 1e-6;  // beyond the margin's 1e-8 (1 + 2 + 2)
+  EXPECT_EQ(row_outside_bounds(p, 1e-8), 1);
+  p.lbA()[1] = 2.0 + 1e-9;  // within it: the solver could call it solved
+  EXPECT_EQ(row_outside_bounds(p, 1e-8), -1);
+  p.lbA()[1] = 2.0;
+  p.ubA()[2] = -1.5;  // x0 - x1 >= -1 over the box
+  EXPECT_EQ(row_outside_bounds(p, 1e-8), 2);
+  p.lb()[1] = -kInf;  // x1 unbounded below: x0 - x1 can be anything large, no longer a proof
+  p.ub()[1] = kInf;
+  EXPECT_EQ(row_outside_bounds(p, 1e-8), -1);
+}
+
+// The solver is the oracle. Each trial puts one row's bound at what the box reaches plus an
+// offset of either sign from 1e-12 to 1e-3 (the other rows well inside): a QP the check calls
+// infeasible the solver finds infeasible, and a row the box reaches is never called a proof.
+TEST(QpProblem, RowOutsideBoundsNeverRejectsAQpTheSolverSolves) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int n = 6;
+  const int m = 8;
+  QpProblem p(n, m);
+  QpSolver solver(n, m);
+  int proved = 0;
+  int solved = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Eigen::MatrixXd r = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return u(rng); });
+    p.H() = r * r.transpose() + Eigen::MatrixXd::Identity(n, n);
+    p.g() = Eigen::VectorXd::NullaryExpr(n, [&] { return u(rng); });
+    p.lb() = Eigen::VectorXd::NullaryExpr(n, [&] { return -0.5 + 0.5 * u(rng); });
+    p.ub() = p.lb() + Eigen::VectorXd::NullaryExpr(n, [&] { return 1.0 + u(rng); });
+    p.A() = Eigen::MatrixXd::NullaryExpr(m, n, [&] { return u(rng); });
+    const int tight = trial % m;
+    const double offset = (trial % 2 == 0 ? 1.0 : -1.0) * std::pow(10.0, -7.5 + 4.5 * u(rng));
+    for (int i = 0; i < m; ++i) {
+      double reach = 0.0;
+      for (int j = 0; j < n; ++j) {
+        reach += std::max(p.A()(i, j) * p.lb()[j], p.A()(i, j) * p.ub()[j]);
+      }
+      p.lbA()[i] = i == tight ? reach + offset : reach - 10.0;
+      p.ubA()[i] = kInf;
+    }
+    const int row = row_outside_bounds(p, 1e-8);
+    const QpStatus status = solver.solve(p);
+    if (offset < 0.0) {
+      EXPECT_EQ(row, -1) << "trial " << trial << ": the box reaches every row";
+    }
+    if (row >= 0) {
+      ++proved;
+      EXPECT_EQ(row, tight);
+      EXPECT_EQ(status, QpStatus::kInfeasible) << "trial " << trial << ", offset " << offset;
+    }
+    if (status == QpStatus::kOptimal) ++solved;
+  }
+  EXPECT_GT(proved, 300);
+  EXPECT_GT(solved, 900);
 }
 
 }  // namespace
