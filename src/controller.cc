@@ -737,6 +737,16 @@ void Controller::use_hard_constraints() noexcept {
   smooth_active_ = false;
 }
 
+bool Controller::hard_qp_proved_infeasible() noexcept {
+  apply_acceleration_bounds(1.0);
+  qp_.lbA() = row_hard_lb_.head(qp_.m());
+  return row_outside_bounds(qp_, proof_margin()) >= 0;
+}
+
+double Controller::proof_margin() const noexcept {
+  return kProofMargin * solver_.settings().feasibility_tolerance;
+}
+
 void Controller::fill_qp() noexcept {
   fill_cost();
   fill_bounds();
@@ -888,18 +898,20 @@ QpStatus Controller::solve_qp() noexcept {
   return run_solver(solver_, qp_);
 }
 
+QpStatus Controller::skip_solve(QpSolver& solver) noexcept {
+  ++solves_;
+  solver.reset_warm_start();
+  return QpStatus::kInfeasible;
+}
+
 QpStatus Controller::run_solver(QpSolver& solver, const QpProblem& qp) noexcept {
   static_assert(kMaxSolvesPerCycle ==
                 2 + 1 + std::size(kJerkScales) + std::size(kAccelerationScales) + 1);
-  const int index = solves_++;
   // The retries of a relaxed cycle mostly fail as the first solve did, on a row its bounds
   // cannot reach: proved in O(mn) instead of a solve (4 us for two arms). The solver forgets its
   // warm start, as after an infeasible solve, so the solves that follow are the same.
-  if (solve_failed_ &&
-      row_outside_bounds(qp, kProofMargin * solver.settings().feasibility_tolerance) >= 0) {
-    solver.reset_warm_start();
-    return QpStatus::kInfeasible;
-  }
+  if (solve_failed_ && row_outside_bounds(qp, proof_margin()) >= 0) return skip_solve(solver);
+  const int index = solves_++;
   int cap_step = -1;
   for (const SolveTimeCap& cap : replayed_caps_) {
     if (cap.solve == index) cap_step = cap.step;
@@ -916,7 +928,14 @@ QpStatus Controller::run_solver(QpSolver& solver, const QpProblem& qp) noexcept 
 
 // The joints' profiles and cap are widened step by step (the acceleration jumps no more than the
 // constraints make it), last only the hard constraints are left. Every step is flagged.
+// Every smooth window and row bound lies inside the hard constraints, so when those are proved
+// infeasible no wider jerk bound can help: the widened fills and their solves are skipped.
 QpStatus Controller::relax_jerk(QpStatus status, CycleOutcome entry) noexcept {
+  if (smooth_active_ && status != QpStatus::kOptimal && hard_qp_proved_infeasible()) {
+    smooth_joints_relaxed_ = n_;
+    use_hard_constraints();
+    status = skip_solve(solver_);
+  }
   for (const double scale : kJerkScales) {
     if (!smooth_active_ || status == QpStatus::kOptimal) break;
     if (scale == 1.0) continue;

@@ -39,23 +39,26 @@ int row_outside_bounds(const QpProblem& qp, double margin) noexcept {
   const auto A = qp.A();
   const auto lb = qp.lb();
   const auto ub = qp.ub();
+  const auto lbA = qp.lbA();
+  const auto ubA = qp.ubA();
   for (int i = 0; i < qp.m(); ++i) {
-    const double lo = qp.lbA()[i];
-    const double hi = qp.ubA()[i];
-    if (lo == -kInf && hi == kInf) continue;
+    if (lbA[i] == -kInf && ubA[i] == kInf) continue;
     double largest = 0.0;   // max of a_i'x over the bounds
     double smallest = 0.0;  // min
     double scale = 1.0;
     for (int j = 0; j < qp.n(); ++j) {
       const double a = A(i, j);
       if (a == 0.0) continue;
-      largest += a > 0.0 ? a * ub[j] : a * lb[j];
-      smallest += a > 0.0 ? a * lb[j] : a * ub[j];
-      scale += std::abs(a) * std::fmax(1.0, std::fmax(std::abs(lb[j]), std::abs(ub[j])));
+      const double l = lb[j];
+      const double u = ub[j];
+      largest += a > 0.0 ? a * u : a * l;
+      smallest += a > 0.0 ? a * l : a * u;
+      // std::max, not std::fmax: a libm call each, and the sums above are NaN-safe already.
+      scale += std::abs(a) * std::max({1.0, std::abs(l), std::abs(u)});
     }
-    // An infinite bound makes its sum infinite (never below lo) or NaN: no proof either way.
-    if (largest < lo - margin * (scale + std::abs(lo))) return i;
-    if (smallest > hi + margin * (scale + std::abs(hi))) return i;
+    // An infinite bound makes its sum infinite (never past the bound) or NaN: no proof.
+    if (largest < lbA[i] - margin * (scale + std::abs(lbA[i]))) return i;
+    if (smallest > ubA[i] + margin * (scale + std::abs(ubA[i]))) return i;
   }
   return -1;
 }

@@ -237,6 +237,9 @@ class Controller {
   // Every solve of a cycle: numbered, timed, its time cap recorded or (replay) given back; after
   // a failed one, skipped when one row and the bounds prove its QP infeasible.
   QpStatus run_solver(QpSolver& solver, const QpProblem& qp) noexcept;
+  // A solve of a QP proved infeasible: counted, the solver's warm start forgotten as after an
+  // infeasible solve, kInfeasible.
+  QpStatus skip_solve(QpSolver& solver) noexcept;
   QpStatus relax_jerk(QpStatus status, CycleOutcome entry) noexcept;
   QpStatus relax_acceleration(CycleOutcome entry) noexcept;
   void fill_qp() noexcept;
@@ -258,6 +261,10 @@ class Controller {
   // Jerk bounds tried, in units of jerk_limit, for a joint whose smooth window is empty.
   static constexpr double kJerkScales[] = {1.0, 4.0, 16.0, 64.0};
   void use_hard_constraints() noexcept;  // qp_ back to the hard bounds
+  // qp_'s bounds and rows set to the hard constraints' (smooth_active_ as it was); true when one
+  // row and those bounds prove it infeasible (row_outside_bounds).
+  bool hard_qp_proved_infeasible() noexcept;
+  double proof_margin() const noexcept;  // row_outside_bounds' margin for the cycle's solves
   // Smooth reference (jerk_limit): v_follow_ follows the optimum within the hard constraints
   // (target_qp_) on a jerk-limited profile, kept within qp_'s constraints; false when a solve
   // fails (the cycle then solves qp_).
