@@ -145,21 +145,11 @@ const char* to_string(WaypointOutcome outcome) noexcept {
   return "unknown";
 }
 
-Controller::Controller(const std::vector<ArmDescription>& arms,
-                       const std::vector<WorldShape>& environment,
-                       const ControllerSettings& settings, double dt)
-    : settings_(settings),
-      dt_(dt),
-      qp_(1, 1),
-      soft_qp_(1, 1),
-      solver_(1, 1),
-      soft_solver_(1, 1),
-      target_qp_(1, 1),
-      target_solver_(1, 1),
-      follow_qp_(1, 1),
-      follow_solver_(1, 1) {
+namespace {
+
+// Set-up: settings the cycle relies on (H positive definite, a stable xi, ordered distances).
+void check_settings(const ControllerSettings& settings, double dt) {
   if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("controller: dt must be > 0");
-  if (arms.empty()) throw std::invalid_argument("controller: no arms");
   if (!(settings.damping + settings.smoothing + settings.posture > 0.0)) {
     throw std::invalid_argument(
         "controller: damping + smoothing + posture must be > 0 (H positive definite)");
@@ -181,48 +171,78 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   if (!(settings.collision_jerk >= 0.0)) {
     throw std::invalid_argument("controller: collision_jerk must be >= 0 (0 = off)");
   }
+}
 
-  CollisionWorldConfig world_config;
-  for (const ArmDescription& d : arms) {
-    for (const Arm& other : arms_) {
-      if (other.name == d.name) {
-        throw std::invalid_argument("controller: duplicate arm name '" + d.name + "'");
-      }
-    }
-    ArmCollisionSpec spec{[&] {
-                            try {
-                              return ArmModel::from_urdf(d.urdf_xml, d.root_link, d.tip_link,
-                                                         d.base);
-                            } catch (const std::exception& e) {
-                              throw std::invalid_argument("arm '" + d.name + "': " + e.what());
-                            }
-                          }(),
-                          d.shapes, d.excluded};
-    Arm arm;
-    arm.name = d.name;
-    arm.offset = n_;
-    arm.dof = spec.model.dof();
-    n_ += arm.dof;
-    if (!d.q_posture.empty() && static_cast<int>(d.q_posture.size()) != arm.dof) {
-      throw std::invalid_argument("arm '" + d.name + "': q_posture has " +
-                                  std::to_string(d.q_posture.size()) + " entries, the arm " +
-                                  std::to_string(arm.dof) + " joints");
-    }
-    arm.posture_given = d.q_posture;
-    arm.q_posture = Eigen::VectorXd::Zero(arm.dof);
-    arm.jacobian = Eigen::MatrixXd::Zero(6, arm.dof);
-    arm.weighted_jacobian = Eigen::MatrixXd::Zero(6, arm.dof);
-    arm.trajectory = PoseTrajectory(settings.profile);
-    arms_.push_back(std::move(arm));
-    world_config.arms.push_back(std::move(spec));
+ArmModel model_of(const ArmDescription& d) {
+  try {
+    return ArmModel::from_urdf(d.urdf_xml, d.root_link, d.tip_link, d.base);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument("arm '" + d.name + "': " + e.what());
   }
+}
+
+}  // namespace
+
+Controller::Controller(const std::vector<ArmDescription>& arms,
+                       const std::vector<WorldShape>& environment,
+                       const ControllerSettings& settings, double dt)
+    : settings_(settings),
+      dt_(dt),
+      qp_(1, 1),
+      soft_qp_(1, 1),
+      solver_(1, 1),
+      soft_solver_(1, 1),
+      target_qp_(1, 1),
+      target_solver_(1, 1),
+      follow_qp_(1, 1),
+      follow_solver_(1, 1) {
+  check_settings(settings, dt);
+  if (arms.empty()) throw std::invalid_argument("controller: no arms");
+  CollisionWorldConfig world_config;
+  for (const ArmDescription& d : arms) add_arm(d, world_config);
+  build_world(environment, std::move(world_config));
+  name_bodies(environment);
+  allocate_workspace();
+  reset(q_);
+}
+
+void Controller::add_arm(const ArmDescription& d, CollisionWorldConfig& world_config) {
+  for (const Arm& other : arms_) {
+    if (other.name == d.name) {
+      throw std::invalid_argument("controller: duplicate arm name '" + d.name + "'");
+    }
+  }
+  ArmCollisionSpec spec{model_of(d), d.shapes, d.excluded};
+  Arm arm;
+  arm.name = d.name;
+  arm.offset = n_;
+  arm.dof = spec.model.dof();
+  n_ += arm.dof;
+  if (!d.q_posture.empty() && static_cast<int>(d.q_posture.size()) != arm.dof) {
+    throw std::invalid_argument("arm '" + d.name + "': q_posture has " +
+                                std::to_string(d.q_posture.size()) + " entries, the arm " +
+                                std::to_string(arm.dof) + " joints");
+  }
+  arm.posture_given = d.q_posture;
+  arm.q_posture = Eigen::VectorXd::Zero(arm.dof);
+  arm.jacobian = Eigen::MatrixXd::Zero(6, arm.dof);
+  arm.weighted_jacobian = Eigen::MatrixXd::Zero(6, arm.dof);
+  arm.trajectory = PoseTrajectory(settings_.profile);
+  arms_.push_back(std::move(arm));
+  world_config.arms.push_back(std::move(spec));
+}
+
+// The collision world of the arms, the environment and the runtime capacities; then what each
+// arm keeps of it (its model, kinematics data and goal search).
+void Controller::build_world(const std::vector<WorldShape>& environment,
+                             CollisionWorldConfig world_config) {
   for (const WorldShape& w : environment) world_config.environment.push_back(w.shape);
-  world_config.obstacle_capacity = settings.obstacle_capacity;
-  world_config.obstacle_sets = settings.obstacle_sets;
-  world_config.obstacle_set_capacity = settings.obstacle_set_capacity;
-  world_config.pair_capacity = settings.pair_capacity;
-  world_config.influence_distance = settings.d_infl;
-  world_config.broad_phase = settings.broad_phase;
+  world_config.obstacle_capacity = settings_.obstacle_capacity;
+  world_config.obstacle_sets = settings_.obstacle_sets;
+  world_config.obstacle_set_capacity = settings_.obstacle_set_capacity;
+  world_config.pair_capacity = settings_.pair_capacity;
+  world_config.influence_distance = settings_.d_infl;
+  world_config.broad_phase = settings_.broad_phase;
   try {
     world_ = std::make_unique<CollisionWorld>(std::move(world_config));
   } catch (const std::exception& e) {
@@ -239,27 +259,34 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
     arm.q_leg_start = Eigen::VectorXd::Zero(arm.dof);
   }
   arm_inside_.assign(arms_.size(), 0);
-  for (std::size_t i = 0; i < arms_.size(); ++i) {
+}
+
+void Controller::name_bodies(const std::vector<WorldShape>& environment) {
+  for (const Arm& arm : arms_) {
     link_names_.emplace_back();
-    for (int l = 0; l < arms_[i].model->num_links(); ++l) {
-      link_names_.back().push_back(arms_[i].name + "/" + arms_[i].model->link_name(l));
+    for (int l = 0; l < arm.model->num_links(); ++l) {
+      link_names_.back().push_back(arm.name + "/" + arm.model->link_name(l));
     }
   }
   for (const WorldShape& w : environment) world_names_.push_back("world/" + w.name);
-  for (int s = 0; s < settings.obstacle_capacity; ++s) {
+  for (int s = 0; s < settings_.obstacle_capacity; ++s) {
     slot_names_.push_back("obstacle/" + std::to_string(s));
   }
-  for (int s = 0; s < settings.obstacle_sets; ++s) {
+  for (int s = 0; s < settings_.obstacle_sets; ++s) {
     set_names_.push_back("obstacle_set/" + std::to_string(s));
   }
+}
 
+// Every QP, solver and vector the cycle uses, at the world's pair capacity: the cycle never
+// allocates.
+void Controller::allocate_workspace() {
   const int m = world_->pair_capacity();
   qp_ = QpProblem(n_, m);
   soft_qp_ = QpProblem(n_ + 1, m);
   QpSettings qs;
-  qs.max_iterations = settings.qp_max_iterations;
-  qs.max_time = settings.qp_max_time;
-  qs.warm_start = settings.warm_start;
+  qs.max_iterations = settings_.qp_max_iterations;
+  qs.max_time = settings_.qp_max_time;
+  qs.warm_start = settings_.warm_start;
   solver_ = QpSolver(n_, m, qs);
   target_qp_ = QpProblem(n_, m);
   target_solver_ = QpSolver(n_, m, qs);
@@ -286,7 +313,6 @@ Controller::Controller(const std::vector<ArmDescription>& arms,
   qp_.clear_bounds();
   qp_.A().setZero();
   qp_.resize(n_, 0);
-  reset(q_);
 }
 
 int Controller::arm_dof(int arm) const noexcept {

@@ -229,6 +229,12 @@ class Controller {
     WaypointProgress progress;
   };
 
+  // Set-up steps of the constructor, in order (they throw std::invalid_argument).
+  void add_arm(const ArmDescription& d, CollisionWorldConfig& world_config);
+  void build_world(const std::vector<WorldShape>& environment, CollisionWorldConfig world_config);
+  void name_bodies(const std::vector<WorldShape>& environment);
+  void allocate_workspace();
+
   void compute_kinematics() noexcept;
   // Tracking check of update(); true when the cycle is done (held).
   bool apply_tracking_policy(const CycleInput& input) noexcept;
