@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
+#include <utility>
 
 #include "ikinqp_protocol/rules.h"
 
@@ -230,194 +231,241 @@ const char* obstacle_usage() noexcept {
          "  (for use without a STATE publisher; receivers then take each pose as it arrives).\n";
 }
 
-std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* const* argv,
-                                                      std::string& error) {
+namespace {
+
+// One parse of ikinqp-obstacles' command line: the command, its positional arguments, then its
+// options in any order among the common ones.
+class ObstacleParser {
+ public:
+  ObstacleParser(int argc, const char* const* argv, std::string& error);
+  std::optional<ObstacleOptions> parse();
+
+ private:
   using O = ikinqp::obstacle_t;
-  ObstacleOptions o;
-  O& m = o.message;
-  m.utime = 0;
-  m.id = 0;
-  m.action = O::CLEAR;
-  m.shape = O::SPHERE;
-  for (double& x : m.position) x = 0.0;
-  for (double& x : m.velocity) x = 0.0;
-  for (double& x : m.size) x = 0.0;
-  m.orientation[0] = 1.0;
-  m.orientation[1] = m.orientation[2] = m.orientation[3] = 0.0;
+  bool pose_option(std::string_view a);     // add, move (and set's --velocity)
+  bool set_option(std::string_view a);      // set, stream
+  bool sweep_option(std::string_view a);    // sweep
+  bool command_option(std::string_view a);  // false: not an option of the command
+  bool start_command(std::string_view a);   // false: stop reading
+  bool start_add();                         // add's shape and sizes
+  bool check();                             // what the command requires, once all is read
 
-  Args args(argc, argv, error);
-  std::string command;
-  bool have_at = false;
-  bool have_to = false;  // sweep
-  // Options common to several commands, anywhere after the command.
-  const auto pose_option = [&](std::string_view a) {
-    std::array<double, 3> v3{};
-    std::array<double, 4> v4{};
-    if (a == "--at") {
-      if (args.numbers(a, v3)) {
-        for (int k = 0; k < 3; ++k) m.position[k] = v3[static_cast<std::size_t>(k)];
-      }
-      have_at = true;
-    } else if (a == "--quat") {
-      if (args.numbers(a, v4)) {
-        for (int k = 0; k < 4; ++k) m.orientation[k] = v4[static_cast<std::size_t>(k)];
-      }
-    } else if (a == "--velocity") {
-      if (args.numbers(a, v3)) {
-        for (int k = 0; k < 3; ++k) m.velocity[k] = v3[static_cast<std::size_t>(k)];
-      }
-    } else {
-      return false;
-    }
-    return true;
-  };
+  Args args_;
+  std::string& error_;
+  ObstacleOptions o_;
+  O& m_ = o_.message;
+  std::string command_;
+  bool have_at_ = false;
+  bool have_to_ = false;  // sweep
+};
 
-  // set and stream.
-  const auto set_option = [&](std::string_view a) {
-    SetSource& src = *o.set;
-    if (a == "--velocity" && command == "set") return pose_option(a);
-    if (a == "--file" && command == "set") {
-      args.word(a, src.file);
-    } else if (a == "--random") {
-      if (args.integer(a, src.random) && src.random < 0) args.fail("--random: expected >= 0");
-      have_at = true;
-    } else if (a == "--seed") {
-      args.integer(a, src.seed);
-    } else if (a == "--radius") {
-      if (args.number(a, src.radius) && !(src.radius > 0.0)) args.fail("--radius: expected > 0");
-    } else if (a == "--centre") {
-      args.numbers(a, src.centre);
-    } else if (a == "--half-extents") {
-      args.numbers(a, src.half_extents);
-    } else if (command == "stream" && a == "--rate") {
-      if (args.number(a, o.stream->rate) && !(o.stream->rate > 0.0))
-        args.fail("--rate: expected > 0");
-    } else if (command == "stream" && a == "--frames") {
-      if (args.integer(a, o.stream->frames) && o.stream->frames < 0)
-        args.fail("--frames: expected >= 0");
-    } else if (command == "stream" && a == "--drift") {
-      args.numbers(a, o.stream->drift);
-    } else if (command == "stream" && a == "--period") {
-      if (args.number(a, o.stream->period) && !(o.stream->period > 0.0))
-        args.fail("--period: expected > 0");
-    } else {
-      return false;
-    }
-    return true;
-  };
+ObstacleParser::ObstacleParser(int argc, const char* const* argv, std::string& error)
+    : args_(argc, argv, error), error_(error) {
+  m_.utime = 0;
+  m_.id = 0;
+  m_.action = O::CLEAR;
+  m_.shape = O::SPHERE;
+  for (double& x : m_.position) x = 0.0;
+  for (double& x : m_.velocity) x = 0.0;
+  for (double& x : m_.size) x = 0.0;
+  m_.orientation[0] = 1.0;
+  m_.orientation[1] = m_.orientation[2] = m_.orientation[3] = 0.0;
+}
 
-  while (!args.done()) {
-    const std::string_view a = args.take();
+std::optional<ObstacleOptions> ObstacleParser::parse() {
+  while (!args_.done()) {
+    const std::string_view a = args_.take();
     if (a == "--help" || a == "-h") {
-      error.clear();
+      error_.clear();
       return std::nullopt;
     } else if (a == "--config") {
-      args.word(a, o.config);
+      args_.word(a, o_.config);
     } else if (a == "--lcm-url") {
-      args.word(a, o.lcm_url);
+      args_.word(a, o_.lcm_url);
     } else if (a == "--wall-clock") {
-      o.wall_clock = true;
-    } else if (!command.empty()) {
-      if (command == "sweep" && (a == "--from" || a == "--to")) {
-        args.numbers(a, a == "--from" ? o.sweep->from : o.sweep->to);
-        (a == "--from" ? have_at : have_to) = true;
-      } else if (command == "sweep" && a == "--speed") {
-        if (args.number(a, o.sweep->speed) && !(o.sweep->speed > 0.0))
-          args.fail("--speed: expected > 0");
-      } else if (command == "sweep" && a == "--rate") {
-        if (args.number(a, o.sweep->rate) && !(o.sweep->rate > 0.0))
-          args.fail("--rate: expected > 0");
-      } else if (command == "sweep" && a == "--passes") {
-        if (args.integer(a, o.sweep->passes) && o.sweep->passes < 1)
-          args.fail("--passes: expected >= 1");
-      } else if ((command == "add" || command == "move") && pose_option(a)) {
-      } else if ((command == "set" || command == "stream") && set_option(a)) {
-      } else {
-        args.fail(command + ": unexpected argument '" + std::string(a) + "'");
-      }
-    } else {
-      command = a;
-      if (command != "clear" && !args.integer("obstacle id", m.id)) break;
-      if (command != "clear" && m.id < 0) args.fail("obstacle id: expected >= 0");
-      if (command == "add") {
-        m.action = O::ADD;
-        std::string shape;
-        if (!args.word("shape", shape)) break;
-        int sizes = 0;
-        if (shape == "sphere") {
-          m.shape = O::SPHERE, sizes = 1;
-        } else if (shape == "capsule") {
-          m.shape = O::CAPSULE, sizes = 2;
-        } else if (shape == "cylinder") {
-          m.shape = O::CYLINDER, sizes = 2;
-        } else if (shape == "box") {
-          m.shape = O::BOX, sizes = 3;
-        } else {
-          args.fail("unknown shape '" + shape + "' (sphere, capsule, cylinder, box)");
-          break;
-        }
-        for (int k = 0; k < sizes; ++k) {
-          if (args.number("size", m.size[k]) && m.size[k] < 0.0) args.fail("sizes must be >= 0");
-        }
-      } else if (command == "move") {
-        m.action = O::MOVE;
-      } else if (command == "remove") {
-        m.action = O::REMOVE;
-      } else if (command == "attach") {
-        m.action = O::ATTACH;
-        args.word("arm", m.arm) && args.word("link", m.link);
-      } else if (command == "detach") {
-        m.action = O::DETACH;
-      } else if (command == "clear") {
-        m.action = O::CLEAR;
-      } else if (command == "set" || command == "stream") {
-        m.action = O::SET;
-        o.set = SetSource{};
-        if (command == "stream") o.stream = SetStream{};
-      } else if (command == "sweep") {
-        m.action = O::ADD;
-        m.shape = O::SPHERE;
-        o.sweep = Sweep{};
-        if (args.number("radius", m.size[0]) && !(m.size[0] > 0.0))
-          args.fail("radius: expected > 0");
-      } else {
-        args.fail("unknown command '" + command + "'");
-      }
+      o_.wall_clock = true;
+    } else if (!command_.empty()) {
+      if (!command_option(a))
+        args_.fail(command_ + ": unexpected argument '" + std::string(a) + "'");
+    } else if (!start_command(a)) {
+      break;
     }
   }
-  if (args.failed()) return std::nullopt;
-  if (o.config.empty()) {
-    error = "--config is required";
-    return std::nullopt;
+  if (args_.failed() || !check()) return std::nullopt;
+  return o_;
+}
+
+bool ObstacleParser::pose_option(std::string_view a) {
+  std::array<double, 3> v3{};
+  std::array<double, 4> v4{};
+  if (a == "--at") {
+    if (args_.numbers(a, v3)) {
+      for (int k = 0; k < 3; ++k) m_.position[k] = v3[static_cast<std::size_t>(k)];
+    }
+    have_at_ = true;
+  } else if (a == "--quat") {
+    if (args_.numbers(a, v4)) {
+      for (int k = 0; k < 4; ++k) m_.orientation[k] = v4[static_cast<std::size_t>(k)];
+    }
+  } else if (a == "--velocity") {
+    if (args_.numbers(a, v3)) {
+      for (int k = 0; k < 3; ++k) m_.velocity[k] = v3[static_cast<std::size_t>(k)];
+    }
+  } else {
+    return false;
   }
-  if (command.empty()) {
-    error = "no command (add, move, remove, attach, detach, clear, sweep, set, stream)";
-    return std::nullopt;
+  return true;
+}
+
+bool ObstacleParser::set_option(std::string_view a) {
+  SetSource& src = *o_.set;
+  if (a == "--velocity" && command_ == "set") return pose_option(a);
+  if (a == "--file" && command_ == "set") {
+    args_.word(a, src.file);
+  } else if (a == "--random") {
+    if (args_.integer(a, src.random) && src.random < 0) args_.fail("--random: expected >= 0");
+    have_at_ = true;
+  } else if (a == "--seed") {
+    args_.integer(a, src.seed);
+  } else if (a == "--radius") {
+    if (args_.number(a, src.radius) && !(src.radius > 0.0)) args_.fail("--radius: expected > 0");
+  } else if (a == "--centre") {
+    args_.numbers(a, src.centre);
+  } else if (a == "--half-extents") {
+    args_.numbers(a, src.half_extents);
+  } else if (command_ == "stream" && a == "--rate") {
+    if (args_.number(a, o_.stream->rate) && !(o_.stream->rate > 0.0))
+      args_.fail("--rate: expected > 0");
+  } else if (command_ == "stream" && a == "--frames") {
+    if (args_.integer(a, o_.stream->frames) && o_.stream->frames < 0)
+      args_.fail("--frames: expected >= 0");
+  } else if (command_ == "stream" && a == "--drift") {
+    args_.numbers(a, o_.stream->drift);
+  } else if (command_ == "stream" && a == "--period") {
+    if (args_.number(a, o_.stream->period) && !(o_.stream->period > 0.0))
+      args_.fail("--period: expected > 0");
+  } else {
+    return false;
   }
-  if (o.set && o.set->file.empty() == !have_at) {
-    error = command + ": one of --file and --random is required";
-    return std::nullopt;
+  return true;
+}
+
+bool ObstacleParser::sweep_option(std::string_view a) {
+  if (a == "--from" || a == "--to") {
+    args_.numbers(a, a == "--from" ? o_.sweep->from : o_.sweep->to);
+    (a == "--from" ? have_at_ : have_to_) = true;
+  } else if (a == "--speed") {
+    if (args_.number(a, o_.sweep->speed) && !(o_.sweep->speed > 0.0))
+      args_.fail("--speed: expected > 0");
+  } else if (a == "--rate") {
+    if (args_.number(a, o_.sweep->rate) && !(o_.sweep->rate > 0.0))
+      args_.fail("--rate: expected > 0");
+  } else if (a == "--passes") {
+    if (args_.integer(a, o_.sweep->passes) && o_.sweep->passes < 1)
+      args_.fail("--passes: expected >= 1");
+  } else {
+    return false;
   }
-  if (o.stream && o.set->random == 0) {
-    error = "stream: --random N with N > 0 is required";
-    return std::nullopt;
+  return true;
+}
+
+bool ObstacleParser::command_option(std::string_view a) {
+  if (command_ == "sweep") return sweep_option(a);
+  if (command_ == "add" || command_ == "move") return pose_option(a);
+  if (command_ == "set" || command_ == "stream") return set_option(a);
+  return false;
+}
+
+bool ObstacleParser::start_command(std::string_view a) {
+  command_ = a;
+  if (command_ != "clear" && !args_.integer("obstacle id", m_.id)) return false;
+  if (command_ != "clear" && m_.id < 0) args_.fail("obstacle id: expected >= 0");
+  if (command_ == "add") {
+    return start_add();
+  } else if (command_ == "move") {
+    m_.action = O::MOVE;
+  } else if (command_ == "remove") {
+    m_.action = O::REMOVE;
+  } else if (command_ == "attach") {
+    m_.action = O::ATTACH;
+    args_.word("arm", m_.arm) && args_.word("link", m_.link);
+  } else if (command_ == "detach") {
+    m_.action = O::DETACH;
+  } else if (command_ == "clear") {
+    m_.action = O::CLEAR;
+  } else if (command_ == "set" || command_ == "stream") {
+    m_.action = O::SET;
+    o_.set = SetSource{};
+    if (command_ == "stream") o_.stream = SetStream{};
+  } else if (command_ == "sweep") {
+    m_.action = O::ADD;
+    m_.shape = O::SPHERE;
+    o_.sweep = Sweep{};
+    if (args_.number("radius", m_.size[0]) && !(m_.size[0] > 0.0))
+      args_.fail("radius: expected > 0");
+  } else {
+    args_.fail("unknown command '" + command_ + "'");
   }
-  if ((command == "add" || command == "move" || command == "sweep") &&
-      (!have_at || (command == "sweep" && !have_to))) {
-    error =
-        command + (command == "sweep" ? ": --from and --to are required" : ": --at is required");
-    return std::nullopt;
+  return true;
+}
+
+bool ObstacleParser::start_add() {
+  m_.action = O::ADD;
+  std::string shape;
+  if (!args_.word("shape", shape)) return false;
+  int sizes = 0;
+  if (shape == "sphere") {
+    m_.shape = O::SPHERE, sizes = 1;
+  } else if (shape == "capsule") {
+    m_.shape = O::CAPSULE, sizes = 2;
+  } else if (shape == "cylinder") {
+    m_.shape = O::CYLINDER, sizes = 2;
+  } else if (shape == "box") {
+    m_.shape = O::BOX, sizes = 3;
+  } else {
+    args_.fail("unknown shape '" + shape + "' (sphere, capsule, cylinder, box)");
+    return false;
   }
-  if (o.sweep) {
-    for (int k = 0; k < 3; ++k) m.position[k] = o.sweep->from[static_cast<std::size_t>(k)];
+  for (int k = 0; k < sizes; ++k) {
+    if (args_.number("size", m_.size[k]) && m_.size[k] < 0.0) args_.fail("sizes must be >= 0");
   }
-  const double* q = m.orientation;
+  return true;
+}
+
+bool ObstacleParser::check() {
+  const auto fail = [this](std::string why) {
+    error_ = std::move(why);
+    return false;
+  };
+  if (o_.config.empty()) return fail("--config is required");
+  if (command_.empty()) {
+    return fail("no command (add, move, remove, attach, detach, clear, sweep, set, stream)");
+  }
+  if (o_.set && o_.set->file.empty() == !have_at_) {
+    return fail(command_ + ": one of --file and --random is required");
+  }
+  if (o_.stream && o_.set->random == 0) return fail("stream: --random N with N > 0 is required");
+  if ((command_ == "add" || command_ == "move" || command_ == "sweep") &&
+      (!have_at_ || (command_ == "sweep" && !have_to_))) {
+    return fail(command_ +
+                (command_ == "sweep" ? ": --from and --to are required" : ": --at is required"));
+  }
+  if (o_.sweep) {
+    for (int k = 0; k < 3; ++k) m_.position[k] = o_.sweep->from[static_cast<std::size_t>(k)];
+  }
+  const double* q = m_.orientation;
   if (std::abs(std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) - 1.0) >
       ikinqp::protocol::kUnitQuaternionTolerance) {
-    error = "--quat: expected a unit quaternion";
-    return std::nullopt;
+    return fail("--quat: expected a unit quaternion");
   }
-  return o;
+  return true;
+}
+
+}  // namespace
+
+std::optional<ObstacleOptions> parse_obstacle_options(int argc, const char* const* argv,
+                                                      std::string& error) {
+  return ObstacleParser(argc, argv, error).parse();
 }
 
 }  // namespace ikinqp::tools
