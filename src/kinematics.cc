@@ -2,6 +2,7 @@
 
 #include <urdf_parser/urdf_parser.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -26,6 +27,91 @@ double limit_or_inf(double value) {
   return value > 0.0 ? value : kInf;
 }
 
+// The joints from root_link down to tip_link, root first.
+std::vector<urdf::JointConstSharedPtr> chain_joints(const urdf::ModelInterface& urdf,
+                                                    const std::string& root_link,
+                                                    const std::string& tip_link) {
+  // Walk up from the tip; the joints met are the chain in reverse.
+  std::vector<urdf::JointConstSharedPtr> chain;
+  for (urdf::LinkConstSharedPtr l = urdf.getLink(tip_link); l->name != root_link;) {
+    const urdf::JointConstSharedPtr j = l->parent_joint;
+    if (!j) {
+      std::string what = "ArmModel::from_urdf: no chain from '";
+      what += root_link;
+      what += "' to '";
+      what += tip_link;
+      what += "' (reached the URDF root '";
+      what += l->name;
+      what += "')";
+      throw std::invalid_argument(what);
+    }
+    chain.push_back(j);
+    l = urdf.getLink(j->parent_link_name);
+  }
+  std::reverse(chain.begin(), chain.end());
+  return chain;
+}
+
+// A revolute, continuous or prismatic joint: its axis, type and limits.
+JointInfo moving_joint(const urdf::Joint& j) {
+  JointInfo info;
+  info.name = j.name;
+  const Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
+  if (!(axis.norm() > 0.0)) {
+    throw std::invalid_argument("ArmModel::from_urdf: joint '" + j.name + "' has a zero axis");
+  }
+  info.axis = axis.normalized();
+  const bool continuous = j.type == urdf::Joint::CONTINUOUS;
+  info.type = continuous                         ? JointType::kContinuous
+              : j.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic
+                                                 : JointType::kRevolute;
+  info.continuous = continuous;
+  info.q_min = continuous || !j.limits ? -kInf : j.limits->lower;
+  info.q_max = continuous || !j.limits ? kInf : j.limits->upper;
+  if (!continuous && j.limits && j.limits->lower > j.limits->upper) {
+    throw std::invalid_argument("ArmModel::from_urdf: joint '" + j.name +
+                                "' has lower limit above upper limit");
+  }
+  info.velocity_limit = j.limits ? limit_or_inf(j.limits->velocity) : kInf;
+  info.effort_limit = j.limits ? limit_or_inf(j.limits->effort) : kInf;
+  return info;
+}
+
+// Appends the link that joint j places under links[parent] (and j to joints when it moves);
+// returns the link's index.
+int add_link(const urdf::Joint& j, int parent, std::vector<LinkInfo>& links,
+             std::vector<JointInfo>& joints) {
+  LinkInfo link;
+  link.name = j.child_link_name;
+  link.parent = parent;
+  const LinkInfo& p = links[static_cast<std::size_t>(parent)];
+  const Eigen::Isometry3d origin = to_isometry(j.parent_to_joint_origin_transform);
+  // Fold fixed parents: the offset is relative to the parent's anchor.
+  const bool parent_is_anchor = p.joint >= 0 || parent == 0;
+  link.offset = parent_is_anchor ? origin : p.offset * origin;
+  link.anchor = parent_is_anchor ? parent : p.anchor;
+  link.last_dof = p.last_dof;
+  switch (j.type) {
+    case urdf::Joint::FIXED:
+      break;
+    case urdf::Joint::REVOLUTE:
+    case urdf::Joint::CONTINUOUS:
+    case urdf::Joint::PRISMATIC: {
+      JointInfo info = moving_joint(j);
+      info.child_link = static_cast<int>(links.size());
+      link.joint = static_cast<int>(joints.size());
+      link.last_dof = link.joint;
+      joints.push_back(info);
+      break;
+    }
+    default:
+      throw std::invalid_argument("ArmModel::from_urdf: joint '" + j.name +
+                                  "' on the chain is floating or planar (unsupported)");
+  }
+  links.push_back(link);
+  return static_cast<int>(links.size()) - 1;
+}
+
 }  // namespace
 
 ArmModel ArmModel::from_urdf(const std::string& urdf_xml, const std::string& root_link,
@@ -40,100 +126,25 @@ ArmModel ArmModel::from_urdf(const std::string& urdf_xml, const std::string& roo
     throw std::invalid_argument("ArmModel::from_urdf: unknown tip link '" + tip_link +
                                 "' in robot '" + urdf->getName() + "'");
   }
-
-  // Walk up from the tip; the joints met are the chain in reverse.
-  std::vector<urdf::JointConstSharedPtr> chain;
-  for (urdf::LinkConstSharedPtr l = urdf->getLink(tip_link); l->name != root_link;) {
-    const urdf::JointConstSharedPtr j = l->parent_joint;
-    if (!j) {
-      std::string what = "ArmModel::from_urdf: no chain from '";
-      what += root_link;
-      what += "' to '";
-      what += tip_link;
-      what += "' (reached the URDF root '";
-      what += l->name;
-      what += "')";
-      throw std::invalid_argument(what);
-    }
-    chain.push_back(j);
-    l = urdf->getLink(j->parent_link_name);
-  }
-
   ArmModel m;
   m.base_pose_ = base_pose;
   LinkInfo root;
   root.name = root_link;
   m.links_.push_back(root);
-
-  // Appends the link placed by joint j under parent; returns its index.
-  auto add_link = [&m](const urdf::Joint& j, int parent) {
-    LinkInfo link;
-    link.name = j.child_link_name;
-    link.parent = parent;
-    const LinkInfo& p = m.links_[static_cast<std::size_t>(parent)];
-    const Eigen::Isometry3d origin = to_isometry(j.parent_to_joint_origin_transform);
-    // Fold fixed parents: the offset is relative to the parent's anchor.
-    const bool parent_is_anchor = p.joint >= 0 || parent == 0;
-    link.offset = parent_is_anchor ? origin : p.offset * origin;
-    link.anchor = parent_is_anchor ? parent : p.anchor;
-    link.last_dof = p.last_dof;
-    switch (j.type) {
-      case urdf::Joint::FIXED:
-        break;
-      case urdf::Joint::REVOLUTE:
-      case urdf::Joint::CONTINUOUS:
-      case urdf::Joint::PRISMATIC: {
-        JointInfo info;
-        info.name = j.name;
-        const Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
-        if (!(axis.norm() > 0.0)) {
-          throw std::invalid_argument("ArmModel::from_urdf: joint '" + j.name +
-                                      "' has a zero axis");
-        }
-        info.axis = axis.normalized();
-        const bool continuous = j.type == urdf::Joint::CONTINUOUS;
-        info.type = continuous                         ? JointType::kContinuous
-                    : j.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic
-                                                       : JointType::kRevolute;
-        info.continuous = continuous;
-        info.q_min = continuous || !j.limits ? -kInf : j.limits->lower;
-        info.q_max = continuous || !j.limits ? kInf : j.limits->upper;
-        if (!continuous && j.limits && j.limits->lower > j.limits->upper) {
-          throw std::invalid_argument("ArmModel::from_urdf: joint '" + j.name +
-                                      "' has lower limit above upper limit");
-        }
-        info.velocity_limit = j.limits ? limit_or_inf(j.limits->velocity) : kInf;
-        info.effort_limit = j.limits ? limit_or_inf(j.limits->effort) : kInf;
-        info.child_link = static_cast<int>(m.links_.size());
-        link.joint = static_cast<int>(m.joints_.size());
-        link.last_dof = link.joint;
-        m.joints_.push_back(info);
-        break;
-      }
-      default:
-        throw std::invalid_argument("ArmModel::from_urdf: joint '" + j.name +
-                                    "' on the chain is floating or planar (unsupported)");
-    }
-    m.links_.push_back(link);
-    return static_cast<int>(m.links_.size()) - 1;
-  };
-
-  std::vector<int> chain_links{0};
-  for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
-    chain_links.push_back(add_link(**it, chain_links.back()));
+  int parent = 0;
+  for (const urdf::JointConstSharedPtr& j : chain_joints(*urdf, root_link, tip_link)) {
+    parent = add_link(*j, parent, m.links_, m.joints_);
   }
-  m.tip_ = chain_links.back();
-
+  m.tip_ = parent;
   // Links rigidly attached to the chain (fixed-joint side branches) stay addressable. A link
   // already on the chain is not added twice.
   for (std::size_t i = 0; i < m.links_.size(); ++i) {
     const urdf::LinkConstSharedPtr l = urdf->getLink(m.links_[i].name);
     for (const urdf::JointSharedPtr& j : l->child_joints) {
       if (j->type != urdf::Joint::FIXED || m.link_index(j->child_link_name) >= 0) continue;
-      add_link(*j, static_cast<int>(i));
+      add_link(*j, static_cast<int>(i), m.links_, m.joints_);
     }
   }
-
   const auto n = static_cast<Eigen::Index>(m.joints_.size());
   m.q_min_.resize(n);
   m.q_max_.resize(n);
