@@ -180,8 +180,11 @@ bool QpSolver::factorize(const QpProblem& problem) noexcept {
       col_j[i] *= inv;
     }
     for (int k = j + 1; k < n; ++k) {
-      double* col_k = L + k * ld;
       const double f = col_j[k];
+      // The controller's H is block-diagonal by arm, and so is L (no fill-in across blocks): a
+      // zero skips a column that would only subtract zeros.
+      if (f == 0.0) continue;
+      double* col_k = L + k * ld;
       for (int i = k; i < n; ++i) {
         col_k[i] -= f * col_j[i];
       }
@@ -197,6 +200,7 @@ void QpSolver::forward_solve(double* v, int from, int dim) const noexcept {
     const double* col_k = L + k * ld;
     const double vk = v[k] * inv_diag_[k];
     v[k] = vk;
+    if (vk == 0.0) continue;  // as in factorize: the unit vectors of invert_factor stay sparse
     for (int i = k + 1; i < dim; ++i) {
       v[i] -= vk * col_k[i];
     }
