@@ -757,15 +757,18 @@ bool Controller::rows_hold(const Eigen::VectorXd& v) noexcept {
   return true;
 }
 
-void Controller::use_hard_constraints() noexcept {
+void Controller::apply_hard_constraints() noexcept {
   apply_acceleration_bounds(1.0);
   qp_.lbA() = row_hard_lb_.head(qp_.m());
+}
+
+void Controller::use_hard_constraints() noexcept {
+  apply_hard_constraints();
   smooth_active_ = false;
 }
 
 bool Controller::hard_qp_proved_infeasible() noexcept {
-  apply_acceleration_bounds(1.0);
-  qp_.lbA() = row_hard_lb_.head(qp_.m());
+  apply_hard_constraints();
   return row_outside_bounds(qp_, proof_margin()) >= 0;
 }
 
@@ -959,7 +962,7 @@ QpStatus Controller::run_solver(QpSolver& solver, const QpProblem& qp) noexcept 
 QpStatus Controller::relax_jerk(QpStatus status, CycleOutcome entry) noexcept {
   if (smooth_active_ && status != QpStatus::kOptimal && hard_qp_proved_infeasible()) {
     smooth_joints_relaxed_ = n_;
-    use_hard_constraints();
+    smooth_active_ = false;  // qp_ holds the hard constraints already
     status = skip_solve(solver_);
   }
   for (const double scale : kJerkScales) {

@@ -266,9 +266,10 @@ class Controller {
   int fill_smooth_rows(double min_scale) noexcept;
   // Jerk bounds tried, in units of jerk_limit, for a joint whose smooth window is empty.
   static constexpr double kJerkScales[] = {1.0, 4.0, 16.0, 64.0};
-  void use_hard_constraints() noexcept;  // qp_ back to the hard bounds
-  // qp_'s bounds and rows set to the hard constraints' (smooth_active_ as it was); true when one
-  // row and those bounds prove it infeasible (row_outside_bounds).
+  void apply_hard_constraints() noexcept;  // qp_'s bounds and rows to the hard ones
+  void use_hard_constraints() noexcept;    // the same, and smooth_active_ off
+  // apply_hard_constraints(); true when one row and those bounds prove qp_ infeasible
+  // (row_outside_bounds).
   bool hard_qp_proved_infeasible() noexcept;
   double proof_margin() const noexcept;  // row_outside_bounds' margin for the cycle's solves
   // Smooth reference (jerk_limit): v_follow_ follows the optimum within the hard constraints
