@@ -19,8 +19,8 @@ controller:
   acceleration_limit: 10        # [rad/s^2]; joints also brake before their position limits
   collision_deceleration: 1     # [m/s^2]; pairs slow down before d_buff
   jerk_limit: 100               # [rad/s^3]; smooth reference: joint limits approached jerk-limited
-  collision_jerk: 10            # [m/s^3]; collision rows engage jerk-limited too
-  follow_jerk: 160             # [rad/s^3]; the reference follows the QP optimum jerk-limited (README)
+  collision_jerk: 4             # [m/s^3]; collision rows engage jerk-limited too
+  follow_jerk: 95              # [rad/s^3]; the reference follows the QP optimum jerk-limited (README)
   pose_gain_position: 10        # [1/s]
   pose_gain_orientation: 10     # [1/s]
   damping: 1.0e-3

@@ -35,7 +35,7 @@ struct Brake {
 // The discrete cycles brake a little later than the continuous profile: it uses this share of
 // the jerk bound.
 constexpr double kBrakeShare = 0.8;
-constexpr int kBisections = 24;
+constexpr int kRootSteps = 24;  // at most, in stoppable_speed
 // The per-cycle change of acceleration is capped at this many times jerk_limit. Only a cap: the
 // profiles keep the jerk near jerk_limit, and a tight box on every joint would make the reference
 // a bang-bang of jerk about its optimum (the QP sees one cycle ahead).
@@ -87,17 +87,58 @@ double ramp_speed(double v0, double vmax, double j, double dt) noexcept {
   return v0 + h * (std::sqrt(1.0 + 2.0 * (vmax - v0) / h) - 1.0);
 }
 
+// The stoppable speed is found to this share of the speed change a cycle of the profile's jerk
+// makes (b.jerk dt^2): far below what the QP or a joint notices.
+constexpr double kStoppableTolerance = 1e-3;
+
+// Regula falsi with the Anderson-Bjorck step: the value of an endpoint kept twice is scaled by
+// this factor, from the new value f and the one it replaces, f_replaced (same sign).
+double scale_kept(double f, double f_replaced) noexcept {
+  const double m = 1.0 - f / f_replaced;
+  return m > 0.0 ? m : 0.5;
+}
+
 // Largest speed in [lo, hi] after which a stop within gap is still possible (the cycle moves
-// v dt at acceleration (v - v0) / dt first); -inf when not even lo is.
-double stoppable_speed(double lo, double hi, double v0, double gap, Brake b, double dt) noexcept {
+// v dt at acceleration (v - v0) / dt first); -inf when not even lo is. The excess distance grows
+// with v. On a profile the speed sought lies within a jerk step of `guess` (the last speed carried
+// on at the last acceleration), so the bracket is first cut to two steps about it; then regula
+// falsi narrows it to kStoppableTolerance steps (a few evaluations where halving took 26), lo
+// stoppable throughout.
+double stoppable_speed(double lo, double hi, double v0, double guess, double gap, Brake b,
+                       double dt) noexcept {
   const auto excess = [&](double v) {
     return v * dt + stopping_distance(v, (v - v0) / dt, b) - gap;
   };
-  if (excess(hi) <= 0.0) return hi;
-  if (excess(lo) > 0.0) return -kInf;
-  for (int k = 0; k < kBisections; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    (excess(mid) <= 0.0 ? lo : hi) = mid;
+  double f_hi = excess(hi);
+  if (f_hi <= 0.0) return hi;
+  const double step = b.jerk * dt * dt;
+  double f_lo = kInf;  // not evaluated yet
+  for (const double v : {guess - 2.0 * step, guess + 2.0 * step}) {
+    if (!(v > lo && v < hi)) continue;
+    const double f = excess(v);
+    (f <= 0.0 ? lo : hi) = v;
+    (f <= 0.0 ? f_lo : f_hi) = f;
+  }
+  if (f_lo == kInf) f_lo = excess(lo);
+  if (f_lo > 0.0) return -kInf;
+  const double width = kStoppableTolerance * step;
+  int kept = 0;  // the endpoint the last step kept: 1 hi, -1 lo
+  for (int k = 0; k < kRootSteps && hi - lo > width; ++k) {
+    double v = hi - f_hi * (hi - lo) / (f_hi - f_lo);
+    if (v - lo <= width) break;  // the secant puts the speed sought within a width of lo
+    if (!(v < hi)) v = 0.5 * (lo + hi);
+    const double f = excess(v);
+    if (f <= 0.0) {
+      if (kept == 1) f_hi *= scale_kept(f, f_lo);
+      lo = v;
+      f_lo = f;
+      kept = 1;
+    } else {
+      if (kept == -1) f_lo *= scale_kept(f, f_hi);
+      hi = v;
+      f_hi = f;
+      kept = -1;
+    }
   }
   return lo;
 }
@@ -304,6 +345,9 @@ void Controller::allocate_workspace() {
   row_hard_lb_ = Eigen::VectorXd::Zero(m);
   row_obstacle_rate_ = Eigen::VectorXd::Zero(m);
   row_product_ = Eigen::VectorXd::Zero(m);
+  row_speed_ = Eigen::VectorXd::Zero(m);
+  row_guess_ = Eigen::VectorXd::Zero(m);
+  row_reach_ = Eigen::VectorXd::Zero(m);
   row_pair_.assign(static_cast<std::size_t>(m), -1);
   pair_row_.assign(static_cast<std::size_t>(m), -1);
   previous_pair_row_.assign(static_cast<std::size_t>(m), -1);
@@ -640,8 +684,8 @@ bool Controller::smooth_window(const Arm& arm, int j, double scale, double& lo,
   double h = std::fmin(std::fmin(hi, ext + dj), ramp_speed(v0, vmax, j_brake, dt_));
   if (l <= h && !arm.model->joint(j).continuous) {
     const Brake brake{j_brake, settings_.acceleration_limit * 8.0 / 9.0};
-    h = stoppable_speed(l, h, v0, arm.model->q_max()[j] - q_[i], brake, dt_);
-    l = -stoppable_speed(-h, -l, -v0, q_[i] - arm.model->q_min()[j], brake, dt_);
+    h = stoppable_speed(l, h, v0, ext, arm.model->q_max()[j] - q_[i], brake, dt_);
+    l = -stoppable_speed(-h, -l, -v0, -ext, q_[i] - arm.model->q_min()[j], brake, dt_);
   }
   if (!(l <= h)) return false;
   lo = l;
@@ -659,23 +703,23 @@ int Controller::fill_smooth_rows(double min_scale) noexcept {
   lbA = row_hard_lb_.head(qp_.m());
   const double a_c = settings_.collision_deceleration;
   if (!(settings_.collision_jerk > 0.0 && a_c > 0.0)) return 0;
-  const auto A = qp_.A();
   int relaxed = 0;
+  fill_row_speeds();
   for (int r = 0; r < qp_.m(); ++r) {
     const double gap = row_distance_[r] - settings_.d_buff;
     if (!(gap > 0.0)) continue;
     const double rate = row_obstacle_rate_[r];
-    const double c0 = -A.row(r).dot(v_prev_) - rate;
-    // Within the acceleration bounds c moves by at most reach this cycle: a profile that allows
-    // c0 + reach cannot bind, and the row keeps its hard bound (most rows: one evaluation).
-    const double reach = settings_.acceleration_limit * dt_ * A.row(r).lpNorm<1>();
-    const double hi = std::fmin(-row_hard_lb_[r] - rate, c0 + reach);
+    const double c0 = row_speed_[r] - rate;
+    const double guess = row_guess_[r] - rate;
+    // A profile that allows the most the joints' bounds let c reach cannot bind: the row keeps
+    // its hard bound (most rows: one evaluation).
+    const double hi = std::fmin(-row_hard_lb_[r] - rate, row_reach_[r] - rate);
     const double lo = std::fmin(hi, c0 - a_c * dt_);
     double used = 0.0;
     for (const double scale : kJerkScales) {
       if (scale < min_scale) continue;
       const Brake brake{kBrakeShare * scale * settings_.collision_jerk, a_c * 8.0 / 9.0};
-      const double c = stoppable_speed(lo, hi, c0, gap, brake, dt_);
+      const double c = stoppable_speed(lo, hi, c0, guess, gap, brake, dt_);
       if (c > -kInf) {
         if (c < hi) lbA[r] = std::fmax(row_hard_lb_[r], -c - rate);
         used = scale;
@@ -685,6 +729,28 @@ int Controller::fill_smooth_rows(double min_scale) noexcept {
     if (used != 1.0) ++relaxed;
   }
   return relaxed;
+}
+
+// Per row, without the obstacles' rate: the closing speed of v_prev, the same carried on at the
+// last joint accelerations, and the most the joints' bounds (their windows included) let it reach
+// this cycle. By columns: a row of the column-major A is a strided gather.
+void Controller::fill_row_speeds() noexcept {
+  const int m = qp_.m();
+  const auto A = qp_.A();
+  const auto lb = qp_.lb();
+  const auto ub = qp_.ub();
+  auto speed = row_speed_.head(m);
+  auto guess = row_guess_.head(m);
+  auto reach = row_reach_.head(m);
+  speed.noalias() = A * v_prev_;
+  guess.noalias() = A * a_;
+  guess = -(speed + dt_ * guess);
+  speed = -speed;
+  reach.setZero();
+  for (int i = 0; i < n_; ++i) {
+    const auto a = A.col(i);
+    for (int r = 0; r < m; ++r) reach[r] -= a[r] * (a[r] > 0.0 ? lb[i] : ub[i]);
+  }
 }
 
 // The target: the optimum of qp_'s cost within the hard constraints only (no acceleration
@@ -721,24 +787,38 @@ bool Controller::follow_target() noexcept {
 }
 
 // The velocity nearest the follower's that keeps qp_'s rows and bounds, in the cost's metric
-// plus a unit weight per joint (the task's motion is kept where the rows allow). qp_'s bounds hold
-// the cap on the change of acceleration.
+// plus a unit weight per joint (the task's motion is kept where the rows allow). It is first
+// sought within the follower's own jerk window, so a row that engages steps no joint's
+// acceleration by more than follow_jerk dt; only when none there keeps the rows, within qp_'s
+// bounds (they hold the cap on the change of acceleration).
 bool Controller::project_follower() noexcept {
-  const auto lb = qp_.lb();
-  const auto ub = qp_.ub();
   follow_qp_.resize(n_, qp_.m());
   follow_qp_.H() = qp_.H();
   follow_qp_.H().diagonal().array() += 1.0;
   follow_qp_.g().noalias() = follow_qp_.H() * v_follow_;  // into its storage: no temporary
   follow_qp_.g() *= -1.0;
-  follow_qp_.lb() = lb;
-  follow_qp_.ub() = ub;
   follow_qp_.A() = qp_.A();
   follow_qp_.lbA() = qp_.lbA();
   follow_qp_.ubA() = qp_.ubA();
-  if (run_solver(follow_solver_, follow_qp_) != QpStatus::kOptimal) return false;
+  const auto lb = qp_.lb();
+  const auto ub = qp_.ub();
+  auto lo = follow_qp_.lb();
+  auto hi = follow_qp_.ub();
+  const double step = settings_.follow_jerk * dt_ * dt_;
+  bool window = true;
+  for (int i = 0; i < n_; ++i) {
+    const double v = v_prev_[i] + a_[i] * dt_;
+    lo[i] = std::fmax(lb[i], v - step);
+    hi[i] = std::fmin(ub[i], v + step);
+    window = window && lo[i] <= hi[i];
+  }
+  if (!window || run_solver(follow_solver_, follow_qp_) != QpStatus::kOptimal) {
+    lo = lb;
+    hi = ub;
+    if (run_solver(follow_solver_, follow_qp_) != QpStatus::kOptimal) return false;
+  }
   // Within the bounds exactly (the solver keeps them to its tolerance).
-  v_follow_ = follow_solver_.result().x().cwiseMax(lb).cwiseMin(ub);
+  v_follow_ = follow_solver_.result().x().cwiseMax(lo).cwiseMin(hi);
   stats_.nwsr = follow_solver_.result().nwsr;
   stats_.nac = follow_solver_.result().nac;
   stats_.follow_projected = true;
@@ -935,7 +1015,7 @@ QpStatus Controller::skip_solve(QpSolver& solver) noexcept {
 
 QpStatus Controller::run_solver(QpSolver& solver, const QpProblem& qp) noexcept {
   static_assert(kMaxSolvesPerCycle ==
-                2 + 1 + std::size(kJerkScales) + std::size(kAccelerationScales) + 1);
+                3 + 1 + std::size(kJerkScales) + std::size(kAccelerationScales) + 1);
   // The retries of a relaxed cycle mostly fail as the first solve did, on a row its bounds
   // cannot reach: proved in O(mn) instead of a solve (4 us for two arms). The solver forgets its
   // warm start, as after an infeasible solve, so the solves that follow are the same.

@@ -66,9 +66,9 @@ struct SolveTimeCap {
   int solve = 0;  // which solve of the cycle (0: the first; at most kMaxSolvesPerCycle)
   int step = 0;   // the solver step it stopped before (QpResult::steps)
 };
-// The follower's two (target, follow), the first solve, its jerk-relaxed and
-// acceleration-relaxed repeats, the softened one.
-inline constexpr int kMaxSolvesPerCycle = 13;
+// The follower's three (target, follow within its jerk window, follow), the first solve, its
+// jerk-relaxed and acceleration-relaxed repeats, the softened one.
+inline constexpr int kMaxSolvesPerCycle = 14;
 
 // What a cycle is given (ruckig-style: a plain struct the caller fills).
 struct CycleInput {
@@ -264,6 +264,7 @@ class Controller {
   // The same for the collision rows (collision_jerk); returns the rows that kept their hard bound
   // or needed a wider jerk.
   int fill_smooth_rows(double min_scale) noexcept;
+  void fill_row_speeds() noexcept;  // row_speed_, row_guess_, row_reach_ for fill_smooth_rows
   // Jerk bounds tried, in units of jerk_limit, for a joint whose smooth window is empty.
   static constexpr double kJerkScales[] = {1.0, 4.0, 16.0, 64.0};
   void apply_hard_constraints() noexcept;  // qp_'s bounds and rows to the hard ones
@@ -311,6 +312,9 @@ class Controller {
   Eigen::VectorXd row_hard_lb_;         // each row's bound without collision_jerk [m/s]
   Eigen::VectorXd row_obstacle_rate_;   // d_dot of each row from the obstacles' motion [m/s]
   Eigen::VectorXd row_product_;         // A v of rows_hold
+  Eigen::VectorXd row_speed_;           // -A v_prev of fill_row_speeds [m/s]
+  Eigen::VectorXd row_guess_;           // -A (v_prev + a dt) [m/s]
+  Eigen::VectorXd row_reach_;           // max of -A v within the bounds [m/s]
   std::vector<int> row_pair_;           // collision row -> pair of the world's list
   std::vector<int> pair_row_;           // pair of this cycle -> row, -1: none
   std::vector<int> previous_pair_row_;  // the same for the previous cycle's pairs

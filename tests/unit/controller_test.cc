@@ -352,9 +352,9 @@ struct LoopCase {
   // method (no planning), so a few reachable waypoints stay out of reach; the floor is what the
   // shipped configuration achieves (measured), so a regression fails the test.
   double min_reach_fraction;
-  // The reference's |jerk| p99.9 outside relaxed cycles [rad/s^3]: what the follower gives
-  // (follow_jerk 160 for one arm, 320 for two), with about 25 % margin; 1,500-2,000 at T = 5 s
-  // without it.
+  // The reference's |jerk| p99.9 outside relaxed cycles [rad/s^3]: issue 13's 100 for one arm
+  // (follow_jerk 95, its projection within the same jerk: 95.5 in every case); for two arms
+  // (follow_jerk 320) what it gives, 320-503, with margin.
   double max_jerk_p999;
 };
 
@@ -389,22 +389,23 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 }
 
 // Floors: what each seed gives with the goal search (README, closed-loop table), less about
-// 1 %; with the follower scenario 2 at T = 5 s seed 11 reached 74 (76 before) and scenario 3 at
-// T = 5 s seed 23 85 as before, with 37 statically reachable misses (34 before). Seed 23
-// was not used to set any parameter (follow_jerk was set on seed 11). Scenario 3 at T = 15 s
+// 1 %. With the one-arm follower at 95 rad/s^3 (from 160) scenario 1 at T = 5 s seed 23 reached
+// 75 (78 before) and scenario 2 at T = 5 s seed 23 71 (76); with the follower's projection kept
+// within its jerk, scenario 3 at T = 5 s seed 11 89 (93). Seed 23 was not used to set any
+// parameter (follow_jerk and collision_jerk were set on seed 11). Scenario 3 at T = 15 s
 // seed 11: 114 reached, 21 statically reachable misses (0.844) since the oracle probes the world
 // instead of updating it (its updates had relinked the controller's rows to the oracle's pairs).
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
-                         ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.98, 250},
-                                           LoopCase{"scenario1_floor", 5.0, 11, 0.92, 250},
-                                           LoopCase{"scenario2_sphere", 15.0, 11, 0.98, 250},
-                                           LoopCase{"scenario2_sphere", 5.0, 11, 0.85, 250},
+                         ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.98, 100},
+                                           LoopCase{"scenario1_floor", 5.0, 11, 0.91, 100},
+                                           LoopCase{"scenario2_sphere", 15.0, 11, 0.98, 100},
+                                           LoopCase{"scenario2_sphere", 5.0, 11, 0.85, 100},
                                            LoopCase{"scenario3_two_arms", 15.0, 11, 0.83, 600},
-                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.7, 600},
-                                           LoopCase{"scenario1_floor", 15.0, 23, 0.98, 250},
-                                           LoopCase{"scenario1_floor", 5.0, 23, 0.89, 250},
-                                           LoopCase{"scenario2_sphere", 15.0, 23, 0.98, 250},
-                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.89, 250},
+                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.67, 600},
+                                           LoopCase{"scenario1_floor", 15.0, 23, 0.98, 100},
+                                           LoopCase{"scenario1_floor", 5.0, 23, 0.88, 100},
+                                           LoopCase{"scenario2_sphere", 15.0, 23, 0.98, 100},
+                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.84, 100},
                                            LoopCase{"scenario3_two_arms", 15.0, 23, 0.85, 600},
                                            LoopCase{"scenario3_two_arms", 5.0, 23, 0.69, 600}),
                          [](const ::testing::TestParamInfo<LoopCase>& param) {
