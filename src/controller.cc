@@ -812,6 +812,13 @@ bool Controller::project_follower() noexcept {
     hi[i] = std::fmin(ub[i], v + step);
     window = window && lo[i] <= hi[i];
   }
+  // A row the follower breaks that the window cannot reach is proved so in O(n): a failed solve
+  // saved (rows_hold left A v_follow_ in row_product_).
+  const auto av = row_product_.head(qp_.m());
+  for (int r = 0; window && r < qp_.m(); ++r) {
+    const bool holds = av[r] >= qp_.lbA()[r] && av[r] <= qp_.ubA()[r];
+    window = holds || !row_unreachable(follow_qp_, r, proof_margin());
+  }
   if (!window || run_solver(follow_solver_, follow_qp_) != QpStatus::kOptimal) {
     lo = lb;
     hi = ub;

@@ -35,30 +35,34 @@ void QpProblem::clear_bounds() noexcept {
   ubA().setConstant(kInf);
 }
 
-int row_outside_bounds(const QpProblem& qp, double margin) noexcept {
+bool row_unreachable(const QpProblem& qp, int row, double margin) noexcept {
+  const double lbA = qp.lbA()[row];
+  const double ubA = qp.ubA()[row];
+  if (lbA == -kInf && ubA == kInf) return false;
   const auto A = qp.A();
   const auto lb = qp.lb();
   const auto ub = qp.ub();
-  const auto lbA = qp.lbA();
-  const auto ubA = qp.ubA();
+  double largest = 0.0;   // max of a_i'x over the bounds
+  double smallest = 0.0;  // min
+  double scale = 1.0;
+  for (int j = 0; j < qp.n(); ++j) {
+    const double a = A(row, j);
+    if (a == 0.0) continue;
+    const double l = lb[j];
+    const double u = ub[j];
+    largest += a > 0.0 ? a * u : a * l;
+    smallest += a > 0.0 ? a * l : a * u;
+    // std::max, not std::fmax: a libm call each, and the sums above are NaN-safe already.
+    scale += std::abs(a) * std::max({1.0, std::abs(l), std::abs(u)});
+  }
+  // An infinite bound makes its sum infinite (never past the bound) or NaN: no proof.
+  return largest < lbA - margin * (scale + std::abs(lbA)) ||
+         smallest > ubA + margin * (scale + std::abs(ubA));
+}
+
+int row_outside_bounds(const QpProblem& qp, double margin) noexcept {
   for (int i = 0; i < qp.m(); ++i) {
-    if (lbA[i] == -kInf && ubA[i] == kInf) continue;
-    double largest = 0.0;   // max of a_i'x over the bounds
-    double smallest = 0.0;  // min
-    double scale = 1.0;
-    for (int j = 0; j < qp.n(); ++j) {
-      const double a = A(i, j);
-      if (a == 0.0) continue;
-      const double l = lb[j];
-      const double u = ub[j];
-      largest += a > 0.0 ? a * u : a * l;
-      smallest += a > 0.0 ? a * l : a * u;
-      // std::max, not std::fmax: a libm call each, and the sums above are NaN-safe already.
-      scale += std::abs(a) * std::max({1.0, std::abs(l), std::abs(u)});
-    }
-    // An infinite bound makes its sum infinite (never past the bound) or NaN: no proof.
-    if (largest < lbA[i] - margin * (scale + std::abs(lbA[i]))) return i;
-    if (smallest > ubA[i] + margin * (scale + std::abs(ubA[i]))) return i;
+    if (row_unreachable(qp, i, margin)) return i;
   }
   return -1;
 }

@@ -63,5 +63,7 @@ class QpProblem {
 // (1 + |bound| + sum_j |a_ij| max(1, |lb_j|, |ub_j|)). The row and the bounds then prove the QP
 // infeasible (a Farkas certificate), however tolerant the solver. -1 when no single row does.
 int row_outside_bounds(const QpProblem& qp, double margin) noexcept;
+// The same test for one row.
+bool row_unreachable(const QpProblem& qp, int row, double margin) noexcept;
 
 }  // namespace ikinqp

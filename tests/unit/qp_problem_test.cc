@@ -66,6 +66,9 @@ TEST(QpProblem, RowOutsideBoundsFindsARowTheBoundsCannotReach) {
   p.lbA()[1] = 2.0;
   p.ubA()[2] = -1.5;  // x0 - x1 >= -1 over the box
   EXPECT_EQ(row_outside_bounds(p, 1e-8), 2);
+  EXPECT_TRUE(row_unreachable(p, 2, 1e-8));  // the same test row by row
+  EXPECT_FALSE(row_unreachable(p, 0, 1e-8));
+  EXPECT_FALSE(row_unreachable(p, 1, 1e-8));
   p.lb()[1] = -kInf;  // x1 unbounded below: x0 - x1 can be anything large, no longer a proof
   p.ub()[1] = kInf;
   EXPECT_EQ(row_outside_bounds(p, 1e-8), -1);
