@@ -800,6 +800,24 @@ bool Controller::project_follower() noexcept {
   follow_qp_.A() = qp_.A();
   follow_qp_.lbA() = qp_.lbA();
   follow_qp_.ubA() = qp_.ubA();
+  if (!set_follower_window() || run_solver(follow_solver_, follow_qp_) != QpStatus::kOptimal) {
+    follow_qp_.lb() = qp_.lb();
+    follow_qp_.ub() = qp_.ub();
+    if (run_solver(follow_solver_, follow_qp_) != QpStatus::kOptimal) return false;
+  }
+  // Within the bounds exactly (the solver keeps them to its tolerance).
+  v_follow_ = follow_solver_.result().x().cwiseMax(follow_qp_.lb()).cwiseMin(follow_qp_.ub());
+  stats_.nwsr = follow_solver_.result().nwsr;
+  stats_.nac = follow_solver_.result().nac;
+  stats_.follow_projected = true;
+  return true;
+}
+
+// follow_qp_'s bounds to the follower's jerk window within qp_'s: every joint's acceleration
+// within follow_jerk dt of the last cycle's. False when the window is empty, or when a row the
+// follower breaks is out of its reach: proved in O(n) per row, a failed solve saved (rows_hold
+// left A v_follow_ in row_product_).
+bool Controller::set_follower_window() noexcept {
   const auto lb = qp_.lb();
   const auto ub = qp_.ub();
   auto lo = follow_qp_.lb();
@@ -812,24 +830,12 @@ bool Controller::project_follower() noexcept {
     hi[i] = std::fmin(ub[i], v + step);
     window = window && lo[i] <= hi[i];
   }
-  // A row the follower breaks that the window cannot reach is proved so in O(n): a failed solve
-  // saved (rows_hold left A v_follow_ in row_product_).
   const auto av = row_product_.head(qp_.m());
   for (int r = 0; window && r < qp_.m(); ++r) {
     const bool holds = av[r] >= qp_.lbA()[r] && av[r] <= qp_.ubA()[r];
     window = holds || !row_unreachable(follow_qp_, r, proof_margin());
   }
-  if (!window || run_solver(follow_solver_, follow_qp_) != QpStatus::kOptimal) {
-    lo = lb;
-    hi = ub;
-    if (run_solver(follow_solver_, follow_qp_) != QpStatus::kOptimal) return false;
-  }
-  // Within the bounds exactly (the solver keeps them to its tolerance).
-  v_follow_ = follow_solver_.result().x().cwiseMax(lo).cwiseMin(hi);
-  stats_.nwsr = follow_solver_.result().nwsr;
-  stats_.nac = follow_solver_.result().nac;
-  stats_.follow_projected = true;
-  return true;
+  return window;
 }
 
 bool Controller::rows_hold(const Eigen::VectorXd& v) noexcept {

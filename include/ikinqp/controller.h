@@ -277,7 +277,8 @@ class Controller {
   // (target_qp_) on a jerk-limited profile, kept within qp_'s constraints; false when a solve
   // fails (the cycle then solves qp_).
   bool follow_target() noexcept;
-  bool project_follower() noexcept;  // v_follow_ onto qp_'s constraints (follow_qp_)
+  bool project_follower() noexcept;     // v_follow_ onto qp_'s constraints (follow_qp_)
+  bool set_follower_window() noexcept;  // follow_qp_'s bounds: the follower's jerk window
   bool rows_hold(const Eigen::VectorXd& v) noexcept;  // A v within [lbA, ubA]
   bool solve_softened() noexcept;
   void integrate(const Eigen::Ref<const Eigen::VectorXd>& v) noexcept;
