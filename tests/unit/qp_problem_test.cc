@@ -8,6 +8,7 @@
 #include <random>
 
 #include "ikinqp/qp_solver.h"
+#include "qp_fixture.h"
 
 namespace ikinqp {
 namespace {
@@ -83,7 +84,9 @@ TEST(QpProblem, RowOutsideBoundsNeverRejectsAQpTheSolverSolves) {
   const int n = 6;
   const int m = 8;
   QpProblem p(n, m);
-  QpSolver solver(n, m);
+  // The oracle has no time cap: under the sanitizers beside other tests a solve took over the
+  // default 1 ms and stopped at kTimeLimit.
+  QpSolver solver(n, m, testing::untimed());
   int proved = 0;
   int solved = 0;
   for (int trial = 0; trial < 2000; ++trial) {

@@ -17,6 +17,7 @@
 
 #include "allocation_counter.h"
 #include "ikinqp/qp_problem.h"
+#include "qp_fixture.h"
 
 // Heap allocations: operator new and Eigen's malloc (tests/support/allocation_counter.h).
 namespace {
@@ -172,13 +173,7 @@ double objective(const QpProblem& p, const Eigen::VectorXd& x) {
   return 0.5 * x.dot(p.H() * x) + p.g().dot(x);
 }
 
-// Tests run on loaded machines: only the time-cap test uses a real time cap.
-QpSettings untimed(bool warm_start = true) {
-  QpSettings settings;
-  settings.max_time = 10.0;
-  settings.warm_start = warm_start;
-  return settings;
-}
+using testing::untimed;
 
 // ---- Tests ----------------------------------------------------------------------------------
 
