@@ -16,12 +16,13 @@ namespace {
 // of the budget, and at most one runs per cycle.
 constexpr int kGoalCheckCost = 10;
 constexpr double kInfDistance = std::numeric_limits<double>::infinity();
-// A leg ends this long before its segment, so the reference settles on the goal by then [s].
-constexpr double kLegSettle = 0.1;
-// Peak speed and acceleration of the quintic s(tau) per unit move and duration: 15/8, 10/sqrt(3).
-constexpr double kQuinticPeakSpeed = 1.875;
-constexpr double kQuinticPeakAcceleration = 5.7735;
-// Legs plan for this fraction of the velocity and acceleration limits: headroom for feedback.
+// A leg ends this long before its segment, so the reference settles on the goal by then: three
+// time constants of the pose feedback at 10/s (0.1 s left the tip 2-20 mm short of a few) [s].
+constexpr double kLegSettle = 0.3;
+// The ramps of cruise_scaling a leg chooses from.
+constexpr double kLegRamps[] = {0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5};
+// Legs plan for this fraction of the velocity, acceleration and jerk limits: headroom for
+// feedback.
 constexpr double kLegLimitFraction = 0.8;
 // A stalled segment hands over when its remaining time is down to this many times the leg's.
 constexpr double kLegMargin = 1.25;
@@ -75,28 +76,44 @@ void Controller::search_goals() noexcept {
   }
 }
 
-// Time a quintic joint move from the reference now to the goal configuration needs within
-// kLegLimitFraction of the velocity and acceleration limits [s].
-double Controller::leg_time_needed(const Arm& arm) const noexcept {
-  double duration = dt_;
-  const double a_max = settings_.acceleration_limit * kLegLimitFraction;
-  for (int j = 0; j < arm.dof; ++j) {
-    const double move = std::abs(arm.q_goal[j] - q_[arm.offset + j]);
-    const double v_max = arm.model->velocity_limit()[j] * kLegLimitFraction;
-    duration = std::fmax(duration, kQuinticPeakSpeed * move / v_max);
-    if (a_max > 0.0) {
-      duration = std::fmax(duration, std::sqrt(kQuinticPeakAcceleration * move / a_max));
+// The fastest cruise_scaling move from the reference now to the goal configuration within
+// kLegLimitFraction of the velocity, acceleration and jerk limits (the follower's, when it has
+// one), over a few ramps: a short ramp for a long move, a long one for a short move.
+Controller::LegPlan Controller::plan_leg(const Arm& arm) const noexcept {
+  const double f = kLegLimitFraction;
+  const double a_max = settings_.acceleration_limit * f;
+  const double j_max =
+      (settings_.follow_jerk > 0.0 ? settings_.follow_jerk : settings_.jerk_limit) * f;
+  LegPlan best{kInfDistance, 0.5};
+  for (const double ramp : kLegRamps) {
+    const double speed = 1.0 / (1.0 - ramp);  // cruise_scaling's peaks per unit move and time
+    const double acceleration = 1.5 / (ramp * (1.0 - ramp));
+    const double jerk = 6.0 / (ramp * ramp * (1.0 - ramp));
+    double duration = dt_;
+    for (int j = 0; j < arm.dof; ++j) {
+      const double move =
+          std::abs(joint_move(arm.model->joint(j), q_[arm.offset + j], arm.q_goal[j]));
+      duration = std::fmax(duration, speed * move / (arm.model->velocity_limit()[j] * f));
+      if (a_max > 0.0) duration = std::fmax(duration, std::sqrt(acceleration * move / a_max));
+      if (j_max > 0.0) duration = std::fmax(duration, std::cbrt(jerk * move / j_max));
     }
+    if (duration < best.duration) best = {duration, ramp};
   }
-  return duration;
+  return best;
 }
 
 // From the reference now to the goal configuration, in the segment's remaining time less
 // kLegSettle, or longer when the joints' limits need it.
-void Controller::start_leg(Arm& arm, double needed) noexcept {
+void Controller::start_leg(Arm& arm, const LegPlan& plan) noexcept {
   arm.q_leg_start = q_.segment(arm.offset, arm.dof);
+  for (int j = 0; j < arm.dof; ++j) {  // a continuous joint turns the short way
+    const JointInfo& joint = arm.model->joint(j);
+    const double from = arm.q_leg_start[j];
+    if (joint.continuous) arm.q_goal[j] = from + joint_move(joint, from, arm.q_goal[j]);
+  }
   const double remaining = arm.trajectory.current().duration - arm.trajectory.segment_time();
-  arm.leg_duration = std::fmax(remaining - kLegSettle, needed);
+  arm.leg_duration = std::fmax(remaining - kLegSettle, plan.duration);
+  arm.leg_ramp = plan.ramp;
   arm.leg_time = 0.0;
   arm.progress.joint_leg = true;
 }
@@ -105,7 +122,7 @@ void Controller::start_leg(Arm& arm, double needed) noexcept {
 void Controller::fill_leg_cost(Arm& arm) noexcept {
   double s = 0.0;
   double ds = 0.0;
-  time_scaling(Profile::kQuintic, arm.leg_time / arm.leg_duration, s, ds);
+  cruise_scaling(arm.leg_ramp, arm.leg_time / arm.leg_duration, s, ds);
   const double w = settings_.joint_leg_weight;
   const double diag = settings_.damping + settings_.smoothing + settings_.posture;
   const int o = arm.offset;
@@ -191,10 +208,11 @@ void Controller::track_segment(Arm& arm) noexcept {
   const bool other_configuration = arm.goal_ik->seed() != 0;
   const bool stalled = ep > settings_.stall_position || eo > settings_.stall_orientation;
   if (!other_configuration && !stalled) return;
-  const double needed = leg_time_needed(arm);
+  const LegPlan plan = plan_leg(arm);
   const double remaining = w.duration - arm.trajectory.segment_time() - kLegSettle;
-  if (remaining >= needed && (other_configuration || remaining <= kLegMargin * needed)) {
-    start_leg(arm, needed);
+  if (remaining >= plan.duration &&
+      (other_configuration || remaining <= kLegMargin * plan.duration)) {
+    start_leg(arm, plan);
   }
 }
 

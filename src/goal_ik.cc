@@ -87,6 +87,15 @@ bool GoalIk::iterate() noexcept {
   return false;
 }
 
+// A continuous joint's angle is taken within pi of its start: the same pose, and no turn the arm
+// does not need (the random seeds and the iterations can land whole turns away).
+void GoalIk::wrap_continuous_joints() noexcept {
+  for (int j = 0; j < model_->dof(); ++j) {
+    const JointInfo& joint = model_->joint(j);
+    if (joint.continuous) q_[j] = q_start_[j] + joint_move(joint, q_start_[j], q_[j]);
+  }
+}
+
 GoalIkEvent GoalIk::step(int& budget) noexcept {
   while (seed_ < settings_.seeds) {
     if (!seed_started_) start_seed();
@@ -95,6 +104,7 @@ GoalIkEvent GoalIk::step(int& budget) noexcept {
       --budget;
       ++iteration_;
       if (iterate()) {
+        wrap_continuous_joints();
         candidate_seed_ = seed_;
         seed_started_ = false;  // the next call starts the next seed
         ++seed_;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 namespace ikinqp {
@@ -264,6 +265,12 @@ void compute_link_jacobians(const ArmModel& model, ArmData& data) noexcept {
   for (int i = 0; i < model.num_links(); ++i) {
     frame_jacobian(model, data, i, data.link_jacobian[static_cast<std::size_t>(i)]);
   }
+}
+
+double joint_move(const JointInfo& joint, double from, double to) noexcept {
+  const double move = to - from;
+  if (!joint.continuous) return move;
+  return move - 2.0 * std::numbers::pi * std::round(move / (2.0 * std::numbers::pi));
 }
 
 }  // namespace ikinqp

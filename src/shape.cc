@@ -4,11 +4,16 @@ namespace ikinqp {
 
 const char* shape_type_name(ShapeType type) noexcept {
   switch (type) {
-    case ShapeType::kSphere: return "sphere";
-    case ShapeType::kCapsule: return "capsule";
-    case ShapeType::kBox: return "box";
-    case ShapeType::kCylinder: return "cylinder";
-    case ShapeType::kHalfSpace: return "halfspace";
+    case ShapeType::kSphere:
+      return "sphere";
+    case ShapeType::kCapsule:
+      return "capsule";
+    case ShapeType::kBox:
+      return "box";
+    case ShapeType::kCylinder:
+      return "cylinder";
+    case ShapeType::kHalfSpace:
+      return "halfspace";
   }
   return "unknown";
 }
@@ -56,7 +61,8 @@ Shape Shape::half_space(const Eigen::Vector3d& normal, double offset) {
   Shape s;
   s.type = ShapeType::kHalfSpace;
   const Eigen::Vector3d n = normal.normalized();
-  s.pose.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n).toRotationMatrix();
+  s.pose.linear() =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n).toRotationMatrix();
   s.pose.translation() = n * (offset / normal.norm());
   return s;
 }

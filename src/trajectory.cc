@@ -53,6 +53,22 @@ void time_scaling(Profile profile, double tau, double& s, double& ds) noexcept {
   }
 }
 
+void cruise_scaling(double ramp, double tau, double& s, double& ds) noexcept {
+  tau = std::fmin(1.0, std::fmax(0.0, tau));
+  const double peak = 1.0 / (1.0 - ramp);
+  const bool falling = tau > 0.5;
+  const double t = falling ? 1.0 - tau : tau;  // the fall mirrors the rise
+  if (t < ramp) {
+    const double x = t / ramp;
+    ds = peak * x * x * (3.0 - 2.0 * x);
+    s = peak * ramp * x * x * x * (1.0 - 0.5 * x);
+  } else {
+    ds = peak;
+    s = peak * (t - 0.5 * ramp);
+  }
+  if (falling) s = 1.0 - s;
+}
+
 Waypoint sphere_waypoint(const Eigen::Vector3d& centre, double radius,
                          const Eigen::Vector3d& direction, double duration) noexcept {
   const Eigen::Vector3d z = direction.normalized();

@@ -226,6 +226,7 @@ class Controller {
     Eigen::VectorXd q_leg_start;  // [rad]
     double leg_time = 0.0;        // into the leg [s]
     double leg_duration = 0.0;    // [s]
+    double leg_ramp = 0.5;        // of cruise_scaling
     WaypointProgress progress;
   };
 
@@ -286,8 +287,12 @@ class Controller {
   void search_goals() noexcept;
   bool goal_clear(int arm, const Eigen::VectorXd& q) noexcept;
   void track_segment(Arm& arm) noexcept;  // after the trajectory step
-  double leg_time_needed(const Arm& arm) const noexcept;
-  void start_leg(Arm& arm, double needed) noexcept;
+  struct LegPlan {
+    double duration = 0.0;  // the least the joints' limits allow [s]
+    double ramp = 0.5;      // of cruise_scaling
+  };
+  LegPlan plan_leg(const Arm& arm) const noexcept;
+  void start_leg(Arm& arm, const LegPlan& plan) noexcept;
   void end_segment(Arm& arm, int index) noexcept;
   void fill_leg_cost(Arm& arm) noexcept;
 

@@ -60,6 +60,7 @@ class GoalIk {
   void start_seed() noexcept;
   // One damped-least-squares step; true when the pose is within the tolerances.
   bool iterate() noexcept;
+  void wrap_continuous_joints() noexcept;
 
   const ArmModel* model_;
   GoalIkSettings settings_;

@@ -30,6 +30,10 @@ struct JointInfo {
   int child_link = -1;          // index of the link this joint moves
 };
 
+// The change from `from` to `to` [rad or m]: to - from, the short way (within pi) for a
+// continuous joint, whose angles a whole turn apart are the same pose.
+double joint_move(const JointInfo& joint, double from, double to) noexcept;
+
 // One link frame of the model: the chain from root to tip plus every link rigidly attached
 // (fixed joints) to a chain link.
 struct LinkInfo {

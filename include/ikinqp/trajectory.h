@@ -113,4 +113,11 @@ Waypoint sphere_waypoint(const Eigen::Vector3d& centre, double radius,
 // s(tau) and ds/dtau of a profile, tau clamped to [0, 1].
 void time_scaling(Profile profile, double tau, double& s, double& ds) noexcept;
 
+// A cruise between two ramps: ds/dtau rises along a smoothstep over the first `ramp` of tau
+// (in (0, 0.5]), holds at its peak 1 / (1 - ramp), and falls over the last `ramp`; s(0) = 0,
+// s(1) = 1, the acceleration continuous. Per unit move and duration its peaks are the speed
+// 1 / (1 - ramp), the acceleration 1.5 / (ramp (1 - ramp)) and the jerk 6 / (ramp^2 (1 - ramp)).
+// A short ramp nears the time-optimal move of a speed limit (the quintic peaks at 1.875).
+void cruise_scaling(double ramp, double tau, double& s, double& ds) noexcept;
+
 }  // namespace ikinqp

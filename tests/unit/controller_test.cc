@@ -388,26 +388,24 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
   EXPECT_LE(r.jerk_quantile(0.999), GetParam().max_jerk_p999);
 }
 
-// Floors: what each seed gives with the goal search (README, closed-loop table), less about
-// 2 %. The closed loop is chaotic: a change that moves the motion by a rounding (such as which
-// solver warm-starts a projection) moves a case's reach by up to 6 waypoints either way, so a
-// floor guards against more than that. Seed 23 was not used to set any parameter (follow_jerk
-// and collision_jerk were set on seed 11). Scenario 3 at T = 15 s seed 11 counts 19-21
-// statically reachable misses since the oracle probes the world instead of updating it (its
-// updates had relinked the controller's rows to the oracle's pairs).
+// Floors: what each seed gives (README, closed-loop table), less about 2 %. The closed loop is
+// chaotic: a change that moves the motion by a rounding (such as which solver warm-starts a
+// projection) moves a case's reach by up to 6 waypoints either way, so a floor guards against
+// more than that. Seed 23 was not used to set any parameter (follow_jerk and collision_jerk were
+// set on seed 11, the legs' profile and settling time on seeds 31-127, README).
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
-                         ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.98, 100},
-                                           LoopCase{"scenario1_floor", 5.0, 11, 0.91, 100},
-                                           LoopCase{"scenario2_sphere", 15.0, 11, 0.98, 100},
-                                           LoopCase{"scenario2_sphere", 5.0, 11, 0.83, 100},
-                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.83, 600},
-                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.65, 600},
-                                           LoopCase{"scenario1_floor", 15.0, 23, 0.98, 100},
-                                           LoopCase{"scenario1_floor", 5.0, 23, 0.85, 100},
-                                           LoopCase{"scenario2_sphere", 15.0, 23, 0.98, 100},
-                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.84, 100},
-                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.85, 600},
-                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.67, 600}),
+                         ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.95, 100},
+                                           LoopCase{"scenario1_floor", 5.0, 11, 0.93, 100},
+                                           LoopCase{"scenario2_sphere", 15.0, 11, 0.95, 100},
+                                           LoopCase{"scenario2_sphere", 5.0, 11, 0.87, 100},
+                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.76, 600},
+                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.82, 600},
+                                           LoopCase{"scenario1_floor", 15.0, 23, 0.96, 100},
+                                           LoopCase{"scenario1_floor", 5.0, 23, 0.88, 100},
+                                           LoopCase{"scenario2_sphere", 15.0, 23, 0.96, 100},
+                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.88, 100},
+                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.73, 600},
+                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.73, 600}),
                          [](const ::testing::TestParamInfo<LoopCase>& param) {
                            return std::string(param.param.scenario) + "_T" +
                                   std::to_string(static_cast<int>(param.param.duration)) + "_seed" +

@@ -39,6 +39,37 @@ TEST(GoalIk, FindsAPoseOfAnotherConfiguration) {
   EXPECT_LT(ik.closest_position(), 1e-5);
 }
 
+// Every candidate's continuous joints lie within pi of the start's, also when the start is whole
+// turns away from the seeds' range: the same pose, without turns the arm does not need.
+TEST(GoalIk, CandidatesTurnContinuousJointsTheShortWay) {
+  const config::Scenario sc = testing::scenario("scenario1_floor");
+  const auto c = testing::controller(sc);
+  const ArmModel& m = c->arm_model(0);
+  Eigen::VectorXd other(7);
+  other << 1.2, -0.6, 2.0, -1.4, 0.7, 1.1, -0.4;
+  const Eigen::Isometry3d goal = tip_at(m, other);
+  Eigen::VectorXd start = c->q();
+  int continuous = 0;
+  for (int j = 0; j < m.dof(); ++j) {
+    if (m.joint(j).continuous) start[j] += 2.0 * M_PI * (++continuous % 2 == 0 ? -3.0 : 2.0);
+  }
+  ASSERT_GT(continuous, 0);
+  GoalIk ik(m, GoalIkSettings{});
+  ik.start(goal, start, start);
+  int candidates = 0;
+  for (int budget = 1000000; ik.step(budget) == GoalIkEvent::kCandidate;) {
+    ++candidates;
+    const Eigen::Isometry3d at = tip_at(m, ik.candidate());
+    EXPECT_LT((at.translation() - goal.translation()).norm(), 1e-5);
+    for (int j = 0; j < m.dof(); ++j) {
+      if (m.joint(j).continuous) {
+        EXPECT_LE(std::abs(ik.candidate()[j] - start[j]), M_PI) << j;
+      }
+    }
+  }
+  EXPECT_GT(candidates, 1);
+}
+
 // Out of reach: every seed is tried and none converges; the closest approach is what the arm's
 // length allows. The budget is honoured: the same search in slices of 7 gives the same result.
 TEST(GoalIk, ExhaustsItsSeedsOutOfReachAndSlicesDoNotChangeIt) {

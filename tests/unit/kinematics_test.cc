@@ -131,6 +131,23 @@ TEST(ArmModel, Gen3Structure) {
   EXPECT_EQ(sub.dof(), 2);
 }
 
+// A continuous joint moves the short way, to the same angle modulo a turn; any other joint by
+// the plain difference.
+TEST(JointMove, ContinuousJointsTurnTheShortWay) {
+  JointInfo continuous;
+  continuous.continuous = true;
+  JointInfo revolute;
+  for (const double from : {-7.0, -0.3, 0.0, 2.9, 12.5}) {
+    for (const double move : {-3.1, -1.0, 0.0, 0.4, 3.1}) {
+      for (const double turns : {-3.0, -1.0, 0.0, 2.0}) {
+        const double to = from + move + 2.0 * M_PI * turns;
+        EXPECT_NEAR(joint_move(continuous, from, to), move, 1e-12);
+        EXPECT_EQ(joint_move(revolute, from, to), to - from);
+      }
+    }
+  }
+}
+
 TEST(ArmModel, SetupErrorsSayWhat) {
   const std::string urdf = gen3_urdf();
   try {

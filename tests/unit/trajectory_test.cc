@@ -77,6 +77,37 @@ TEST(TimeScaling, EndAccelerationOnlyForVersine) {
   EXPECT_NEAR(dds(Profile::kQuintic, 1.0 - 1e-6), 0.0, 1e-4);
 }
 
+// The cruise profile: its ends, ds against a central difference of s, and its stated peaks of
+// speed, acceleration and jerk, found by sampling (differences of ds).
+TEST(CruiseScaling, EndsDerivativeAndPeaks) {
+  for (const double ramp : {0.02, 0.1, 0.3, 0.5}) {
+    double s = 0, ds = 0;
+    cruise_scaling(ramp, 0.0, s, ds);
+    EXPECT_DOUBLE_EQ(s, 0.0);
+    EXPECT_DOUBLE_EQ(ds, 0.0);
+    cruise_scaling(ramp, 1.0, s, ds);
+    EXPECT_NEAR(s, 1.0, 1e-15);
+    EXPECT_NEAR(ds, 0.0, 1e-15);
+    const double h = 1e-5;
+    double speed = 0.0, acceleration = 0.0, jerk = 0.0, dds_before = 0.0;
+    for (double tau = 0.5 * h; tau < 1.0; tau += h) {
+      double sp = 0, sm = 0, dsp = 0, dsm = 0;
+      cruise_scaling(ramp, tau + 0.5 * h, sp, dsp);
+      cruise_scaling(ramp, tau - 0.5 * h, sm, dsm);
+      cruise_scaling(ramp, tau, s, ds);
+      ASSERT_NEAR(ds, (sp - sm) / h, 1e-6) << ramp << " " << tau;
+      const double dds = (dsp - dsm) / h;
+      speed = std::max(speed, ds);
+      acceleration = std::max(acceleration, std::abs(dds));
+      if (tau > h) jerk = std::max(jerk, std::abs(dds - dds_before) / h);
+      dds_before = dds;
+    }
+    EXPECT_NEAR(speed, 1.0 / (1.0 - ramp), 1e-9);
+    EXPECT_NEAR(acceleration, 1.5 / (ramp * (1.0 - ramp)), 1e-3 * acceleration);
+    EXPECT_NEAR(jerk, 6.0 / (ramp * ramp * (1.0 - ramp)), 1e-2 * jerk);
+  }
+}
+
 TEST(Validate, RejectsBadWaypoints) {
   const Eigen::Quaterniond unit = Eigen::Quaterniond::Identity();
   EXPECT_EQ(validate(waypoint({0.1, 0, 0.5}, unit, 2.0)), WaypointError::kNone);
