@@ -24,8 +24,6 @@ constexpr double kLegRamps[] = {0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5};
 // Legs plan for this fraction of the velocity, acceleration and jerk limits: headroom for
 // feedback.
 constexpr double kLegLimitFraction = 0.8;
-// A stalled segment hands over when its remaining time is down to this many times the leg's.
-constexpr double kLegMargin = 1.25;
 
 bool involves(const PairState& p, int arm) noexcept {
   return p.body_a.arm == arm || p.body_b.arm == arm;
@@ -202,18 +200,16 @@ void Controller::track_segment(Arm& arm) noexcept {
   const double ep = (arm.desired.position - arm.tip.translation()).norm();
   const double eo = so3_log(arm.desired.rotation * arm.tip.linear().transpose()).norm();
   // A goal only other seeds than the start reach is another arm configuration: a leg at once.
-  // A segment that no longer follows its path goes on as long as a leg can still make it in
-  // time: the Cartesian path may recover, a leg is the last resort. Too late for a leg, the
-  // Cartesian segment keeps its chance.
+  // A segment that no longer follows its path hands over as soon as its leg fits in the time
+  // left: a leg ends on an exact goal configuration, a Cartesian path that recovers late often
+  // ends millimetres short (waiting until the last moment a leg fits lost 1-2 % of the T = 15 s
+  // waypoints, README).
   const bool other_configuration = arm.goal_ik->seed() != 0;
   const bool stalled = ep > settings_.stall_position || eo > settings_.stall_orientation;
   if (!other_configuration && !stalled) return;
   const LegPlan plan = plan_leg(arm);
   const double remaining = w.duration - arm.trajectory.segment_time() - kLegSettle;
-  if (remaining >= plan.duration &&
-      (other_configuration || remaining <= kLegMargin * plan.duration)) {
-    start_leg(arm, plan);
-  }
+  if (remaining >= plan.duration) start_leg(arm, plan);
 }
 
 }  // namespace ikinqp
