@@ -122,6 +122,35 @@ TEST(Reach, AnotherArmConfigurationIsReachedByItsLeg) {
               p.outcome_distance, q.outcome_distance);
 }
 
+// The same pose from a start whose continuous joints have turned whole turns away (a base
+// wound up by earlier motion): the goal and its leg take them the short way, so the leg fits in
+// the segment and no joint turns by more than pi (a goal at the search's seed angles would ask a
+// 4 pi turn, which no 6 s leg fits).
+TEST(Reach, ALegTurnsContinuousJointsTheShortWay) {
+  const config::Scenario sc = scenario("scenario1_floor");
+  auto c = controller(sc);
+  const ArmModel& m = c->arm_model(0);
+  Eigen::VectorXd flipped(7);
+  flipped << -0.87, 0.95, 1.81, -0.29, 2.92, 0.05, -0.09;
+  const Eigen::Isometry3d goal = tip_at(m, flipped);
+  Eigen::VectorXd start = c->q();
+  start[0] += 4.0 * M_PI;
+  start[2] -= 2.0 * M_PI;
+  ASSERT_TRUE(m.joint(0).continuous && m.joint(2).continuous);
+  c->reset(start);
+  bool leg = false;
+  const WaypointProgress p =
+      run_segment(*c, 0, pose_waypoint(goal.translation(), goal.linear(), 6.0, 11), &leg);
+  EXPECT_EQ(p.outcome, WaypointOutcome::kReached)
+      << to_string(p.outcome) << " " << p.outcome_distance;
+  EXPECT_TRUE(leg);
+  for (int j = 0; j < m.dof(); ++j) {
+    if (m.joint(j).continuous) {
+      EXPECT_LT(std::abs(c->q()[j] - start[j]), M_PI) << j;
+    }
+  }
+}
+
 // A sphere 5 mm from the forearm (d_buff 20 mm): the arm climbs out at escape_speed at most,
 // reports it, and is out within a second, every cycle solved (no softening, no hold).
 TEST(Reach, AnArmInsideTheBufferClimbsOutAtTheEscapeSpeed) {
