@@ -296,6 +296,8 @@ void read_reach(MapReader& r, ControllerConfig& c) {
                                 {.lo = 0.0, .hi = limits::kMaxWeight, .lo_open = true});
   c.reach_position = r.number("reach_position", c.reach_position, length);
   c.reach_orientation = r.number("reach_orientation", c.reach_orientation, angle);
+  c.segment_settle = r.number("segment_settle", c.segment_settle,
+                              {.lo = 0.0, .hi = PoseTrajectory::kMaxDuration, .unit = "s"});
 }
 
 // dump_qp: a file (relative to the scenario) in an existing directory; empty = off.

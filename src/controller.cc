@@ -268,7 +268,7 @@ void Controller::add_arm(const ArmDescription& d, CollisionWorldConfig& world_co
   arm.q_posture = Eigen::VectorXd::Zero(arm.dof);
   arm.jacobian = Eigen::MatrixXd::Zero(6, arm.dof);
   arm.weighted_jacobian = Eigen::MatrixXd::Zero(6, arm.dof);
-  arm.trajectory = PoseTrajectory(settings_.profile);
+  arm.trajectory = PoseTrajectory(settings_.profile, settings_.segment_settle);
   arms_.push_back(std::move(arm));
   world_config.arms.push_back(std::move(spec));
 }

@@ -154,12 +154,13 @@ void PoseTrajectory::step(double dt, const Eigen::Isometry3d& current, PoseSampl
   if (done) t_ = duration;
   double s = 0.0;
   double ds = 0.0;
-  time_scaling(profile_, t_ / duration, s, ds);
+  const double motion = duration - std::fmin(settle_, 0.1 * duration);  // then the goal holds
+  time_scaling(profile_, t_ / motion, s, ds);
   last_.position = p0_ + s * dp_;
   last_.rotation = r0_ * so3_exp(s * dw_);
-  last_.linear_velocity = (ds / duration) * dp_;
+  last_.linear_velocity = (ds / motion) * dp_;
   // The rotation turns about the fixed axis dw_ of the start frame: world rate R0 dw s'.
-  last_.angular_velocity = r0_ * dw_ * (ds / duration);
+  last_.angular_velocity = r0_ * dw_ * (ds / motion);
   if (done) {  // goal reached: zero terminal velocity, next waypoint at the next step
     last_.linear_velocity.setZero();
     last_.angular_velocity.setZero();

@@ -52,7 +52,10 @@ class PoseTrajectory {
   static constexpr int kCapacity = 64;         // queued waypoints, including the active one
   static constexpr double kMaxDuration = 1e6;  // [s]
 
-  explicit PoseTrajectory(Profile profile = Profile::kQuintic) noexcept : profile_(profile) {}
+  // The motion of a segment of duration T ends min(settle, T / 10) [s] before T, and the goal pose
+  // is held from then on: the arm, which lags its desired pose, gets that long to settle onto it.
+  explicit PoseTrajectory(Profile profile = Profile::kQuintic, double settle = 0.0) noexcept
+      : profile_(profile), settle_(settle) {}
 
   // Holds `pose` with zero velocity and forgets every waypoint.
   void reset(const Eigen::Isometry3d& pose) noexcept;
@@ -99,6 +102,7 @@ class PoseTrajectory {
   int head_ = 0;
   int count_ = 0;
   Profile profile_;
+  double settle_ = 0.0;  // [s]
   bool segment_started_ = false;
   bool ended_ = false;
 };

@@ -132,7 +132,8 @@ Motion approach_obstacle(double jerk_limit, double collision_jerk, double* close
   config::Scenario sc = scenario("scenario1_floor");
   sc.controller.jerk_limit = jerk_limit;
   sc.controller.collision_jerk = collision_jerk;
-  sc.controller.follow_jerk = 0.0;  // the rows' own profile
+  sc.controller.follow_jerk = 0.0;     // the rows' own profile
+  sc.controller.segment_settle = 0.0;  // the motion over the whole 2 s this approach was set on
   auto c = controller(sc);
   const Eigen::Vector3d start = c->tip_pose(0).translation();
   Waypoint w;

@@ -392,20 +392,21 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 // chaotic: a change that moves the motion by a rounding (such as which solver warm-starts a
 // projection) moves a case's reach by up to 6 waypoints either way, so a floor guards against
 // more than that. Seed 23 was not used to set any parameter (follow_jerk and collision_jerk were
-// set on seed 11, the legs' profile and settling time on seeds 31-127, README).
+// set on seed 11, the legs' profile, their settling time and the segments' on seeds 31-127,
+// README).
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
                          ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.97, 100},
                                            LoopCase{"scenario1_floor", 5.0, 11, 0.94, 100},
                                            LoopCase{"scenario2_sphere", 15.0, 11, 0.94, 100},
-                                           LoopCase{"scenario2_sphere", 5.0, 11, 0.88, 100},
-                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.77, 600},
-                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.73, 600},
+                                           LoopCase{"scenario2_sphere", 5.0, 11, 0.94, 100},
+                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.74, 600},
+                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.76, 600},
                                            LoopCase{"scenario1_floor", 15.0, 23, 0.96, 100},
-                                           LoopCase{"scenario1_floor", 5.0, 23, 0.89, 100},
+                                           LoopCase{"scenario1_floor", 5.0, 23, 0.94, 100},
                                            LoopCase{"scenario2_sphere", 15.0, 23, 0.98, 100},
-                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.93, 100},
-                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.84, 600},
-                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.75, 600}),
+                                           LoopCase{"scenario2_sphere", 5.0, 23, 0.94, 100},
+                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.88, 600},
+                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.71, 600}),
                          [](const ::testing::TestParamInfo<LoopCase>& param) {
                            return std::string(param.param.scenario) + "_T" +
                                   std::to_string(static_cast<int>(param.param.duration)) + "_seed" +

@@ -164,6 +164,43 @@ TEST_P(Segment, ReachesGoalWithConsistentTwist) {
 INSTANTIATE_TEST_SUITE_P(Profiles, Segment,
                          ::testing::Values(Profile::kVersine, Profile::kQuintic));
 
+// With a settling time the motion ends min(settle, T / 10) before T: from there to T the
+// desired pose is the goal at rest; before it, the twist is still the poses' derivative (the
+// profile is compressed, not cut) and moves.
+TEST(PoseTrajectory, SettleEndsTheMotionEarlyAndHoldsTheGoal) {
+  const double dt = 1e-3;
+  const Eigen::Isometry3d start = pose({0.4, 0.1, 0.3}, Eigen::Quaterniond::Identity());
+  const Eigen::Quaterniond goal_q(Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ()));
+  const Eigen::Vector3d goal_p(-0.2, 0.5, 0.6);
+  for (const auto& [duration, held] : {std::pair{5.0, 0.3}, std::pair{1.0, 0.1}}) {
+    PoseTrajectory traj(Profile::kQuintic, 0.3);
+    traj.reset(start);
+    ASSERT_EQ(traj.push(waypoint(goal_p, goal_q, duration)), WaypointError::kNone);
+    const int cycles = static_cast<int>(std::lround(duration / dt));
+    const int motion = static_cast<int>(std::lround((duration - held) / dt));
+    PoseSample prev, now;
+    traj.step(dt, start, prev);
+    double max_lin_err = 0.0;
+    for (int k = 2; k <= cycles; ++k) {
+      traj.step(dt, as_pose(prev), now);
+      const Eigen::Vector3d v_fd = (now.position - prev.position) / dt;
+      max_lin_err =
+          std::max(max_lin_err, (v_fd - 0.5 * (now.linear_velocity + prev.linear_velocity)).norm());
+      if (k == motion - 10) {
+        EXPECT_GT(now.linear_velocity.norm(), 0.0) << duration;
+      }
+      if (k >= motion) {
+        EXPECT_LT((now.position - goal_p).norm(), 1e-12) << duration << " " << k;
+        EXPECT_EQ(now.linear_velocity.norm(), 0.0) << duration << " " << k;
+        EXPECT_EQ(now.angular_velocity.norm(), 0.0) << duration << " " << k;
+      }
+      prev = now;
+    }
+    EXPECT_LT(max_lin_err, 1e-5) << duration;
+    EXPECT_TRUE(traj.ended());
+  }
+}
+
 TEST(PoseTrajectory, AppendStartsFromWhereTheArmIsWhenItBegins) {
   const double dt = 1e-3;
   PoseTrajectory traj(Profile::kQuintic);
