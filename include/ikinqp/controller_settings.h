@@ -78,17 +78,17 @@ struct ControllerSettings {
   // (GoalIk) within the cycles, goal_search_budget iterations per cycle and at most one collision
   // check; a segment that stalls, or whose only goal configurations are away from its start one,
   // follows a joint-space leg to it.
-  double escape_speed = 0.05;      // a pair below d_buff separates at up to this [m/s]
-  int goal_search_budget = 20;     // goal-IK iterations per cycle; 0 = no search, no legs
-  double goal_clearance = 0.01;    // goal configurations keep d_buff + this from all [m]
-  double stall_position = 0.02;    // tracking error that hands a segment to its leg [m]
-  double stall_orientation = 0.1;  // [rad]
-  double joint_leg_weight = 1.0;   // of |v - (q_leg' + K (q_leg - q))|^2 [1/(rad/s)^2]
-  double reach_position = 1e-3;    // a waypoint is reached within this [m]
+  double escape_speed = 0.05;       // a pair below d_buff separates at up to this [m/s]
+  int goal_search_budget = 20;      // goal-IK iterations per cycle; 0 = no search, no legs
+  double goal_clearance = 0.01;     // goal configurations keep d_buff + this from all [m]
+  double stall_position = 0.02;     // tracking error that hands a segment to its leg [m]
+  double stall_orientation = 0.1;   // [rad]
+  double joint_leg_weight = 1.0;    // of |v - (q_leg' + K (q_leg - q))|^2 [1/(rad/s)^2]
+  double reach_position = 1e-3;     // a waypoint is reached within this [m]
+  double reach_orientation = 1e-2;  // and this rotation angle [rad]
   // A segment's Cartesian motion ends this long before its time (at most a tenth of it) and its
   // goal pose holds for the rest, so the lagging arm settles onto it by then [s].
   double segment_settle = 0.3;
-  double reach_orientation = 1e-2;  // and this rotation angle [rad]
 
   // The paper's configuration: a row for every pair (no influence distance), finite-difference
   // gradients, no broad phase, cold starts, no acceleration or braking terms.
