@@ -105,9 +105,7 @@ Controller::LegPlan Controller::plan_leg(const Arm& arm) const noexcept {
 void Controller::start_leg(Arm& arm, const LegPlan& plan) noexcept {
   arm.q_leg_start = q_.segment(arm.offset, arm.dof);
   for (int j = 0; j < arm.dof; ++j) {  // a continuous joint turns the short way
-    const JointInfo& joint = arm.model->joint(j);
-    const double from = arm.q_leg_start[j];
-    if (joint.continuous) arm.q_goal[j] = from + joint_move(joint, from, arm.q_goal[j]);
+    arm.q_goal[j] = nearest_equivalent(arm.model->joint(j), arm.q_leg_start[j], arm.q_goal[j]);
   }
   const double remaining = arm.trajectory.current().duration - arm.trajectory.segment_time();
   arm.leg_duration = std::fmax(remaining - kLegSettle, plan.duration);

@@ -91,8 +91,7 @@ bool GoalIk::iterate() noexcept {
 // does not need (the random seeds and the iterations can land whole turns away).
 void GoalIk::wrap_continuous_joints() noexcept {
   for (int j = 0; j < model_->dof(); ++j) {
-    const JointInfo& joint = model_->joint(j);
-    if (joint.continuous) q_[j] = q_start_[j] + joint_move(joint, q_start_[j], q_[j]);
+    q_[j] = nearest_equivalent(model_->joint(j), q_start_[j], q_[j]);
   }
 }
 

@@ -273,4 +273,8 @@ double joint_move(const JointInfo& joint, double from, double to) noexcept {
   return move - 2.0 * std::numbers::pi * std::round(move / (2.0 * std::numbers::pi));
 }
 
+double nearest_equivalent(const JointInfo& joint, double near, double q) noexcept {
+  return joint.continuous ? near + joint_move(joint, near, q) : q;
+}
+
 }  // namespace ikinqp

@@ -33,6 +33,9 @@ struct JointInfo {
 // The change from `from` to `to` [rad or m]: to - from, the short way (within pi) for a
 // continuous joint, whose angles a whole turn apart are the same pose.
 double joint_move(const JointInfo& joint, double from, double to) noexcept;
+// The angle of `joint` equivalent to q nearest `near`: near + joint_move for a continuous joint,
+// q itself otherwise.
+double nearest_equivalent(const JointInfo& joint, double near, double q) noexcept;
 
 // One link frame of the model: the chain from root to tip plus every link rigidly attached
 // (fixed joints) to a chain link.

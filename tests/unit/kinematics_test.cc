@@ -143,6 +143,8 @@ TEST(JointMove, ContinuousJointsTurnTheShortWay) {
         const double to = from + move + 2.0 * M_PI * turns;
         EXPECT_NEAR(joint_move(continuous, from, to), move, 1e-12);
         EXPECT_EQ(joint_move(revolute, from, to), to - from);
+        EXPECT_NEAR(nearest_equivalent(continuous, from, to), from + move, 1e-12);
+        EXPECT_EQ(nearest_equivalent(revolute, from, to), to);
       }
     }
   }
