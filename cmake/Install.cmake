@@ -46,7 +46,7 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ DESTINATION ${IKINQP_INSTALL_DAT
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 foreach(exe ikinqp-daemon ikinqp-sim ikinqp-waypoints ikinqp-obstacles ikinqp-report
-    ikinqp-wait-cycles ikinqp-replay)
+    ikinqp-wait-cycles ikinqp-replay ikinqp-logger)
   if(TARGET ${exe})
     install(TARGETS ${exe} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()

@@ -43,6 +43,9 @@ struct InputTag {
 class LcmIo {
  public:
   enum class Channel { kState, kWaypoint, kObstacle };
+  // STATEs held between two reads of the cycle thread; more are refused, the newest first
+  // (REFUSED_FULL). A replay feeds at most this many between two cycles.
+  static constexpr std::size_t kStateQueue = 64;
 
   // Throws std::runtime_error naming the URL when LCM cannot start, config::ConfigError or
   // std::invalid_argument when the scenario's arms or obstacle sets do not fit the protocol.
@@ -106,7 +109,7 @@ class LcmIo {
   void receive_loop() noexcept;
 
   // The rings first: their indices are cache-line aligned, so members between them would pad.
-  SpscRing<Tagged<StateInput>, 64> states_;
+  SpscRing<Tagged<StateInput>, kStateQueue> states_;
   SpscRing<Tagged<WaypointInput>, 256> waypoints_;
   SpscRing<Tagged<ObstacleInput>, 256> obstacles_;
   SpscRing<Rejection, 64> rejections_;

@@ -12,6 +12,7 @@ target_link_libraries(ikinqp-waypoints PRIVATE ikinqp_tools ikinqp_state_clock i
 add_executable(ikinqp-obstacles obstacles_main.cc)
 target_link_libraries(ikinqp-obstacles PRIVATE ikinqp_tools ikinqp_state_clock ikinqp_warnings)
 add_subdirectory(report)
+add_subdirectory(logger)
 
 # ikinqp-replay (tools/replay): reruns a logged run through the daemon cycle.
 add_subdirectory(replay)

@@ -11,13 +11,13 @@ add_test(NAME process.lcm_roundtrip
     -- $<TARGET_FILE:lcm_roundtrip> receive ${IKINQP_TEST_LCM_URL})
 
 # Two hosts: two network namespaces joined by a veth pair, the sim on one, the daemon, the
-# waypoint tool and lcm-logger on the other, over udpm with ttl=1 (lcm.allow_remote); compared
+# waypoint tool and ikinqp-logger on the other, over udpm with ttl=1 (lcm.allow_remote); compared
 # with the same run on one host, and with ttl=0 on the same pair (nothing may cross).
 if(TARGET ikinqp-daemon AND TARGET ikinqp-sim)
   add_test(NAME process.multihost
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh
       $<TARGET_FILE:ikinqp-sim> $<TARGET_FILE:ikinqp-daemon> $<TARGET_FILE:ikinqp-waypoints>
-      $<TARGET_FILE:ikinqp-wait-cycles> $<TARGET_FILE:ikinqp-report>
+      $<TARGET_FILE:ikinqp-wait-cycles> $<TARGET_FILE:ikinqp-report> $<TARGET_FILE:ikinqp-logger>
       ${PROJECT_SOURCE_DIR}/config/scenario2_sphere.yaml)
   # The script bounds each of its steps (about 30 s in all here); this is the backstop.
   set_tests_properties(process.multihost PROPERTIES LABELS process TIMEOUT 600)
@@ -62,8 +62,7 @@ endif()
 # Obstacle sets (issue 14, tests/process/obstacle_set_test.sh): 300 spheres streamed at 30 Hz
 # while the two arms follow waypoints, lockstep and in real time; the sim mirrors them and reports
 # no contact, the daemon sees their pairs and refuses nothing, and the log replays bit-identically.
-find_program(IKINQP_LCM_LOGGER lcm-logger)
-if(TARGET ikinqp-daemon AND TARGET ikinqp-sim AND TARGET ikinqp-replay AND IKINQP_LCM_LOGGER)
+if(TARGET ikinqp-daemon AND TARGET ikinqp-sim AND TARGET ikinqp-replay)
   add_executable(obstacle_set_check obstacle_set_check.cc)
   target_link_libraries(obstacle_set_check PRIVATE ikinqp_common ikinqp_lcmtypes ikinqp_warnings)
   target_include_directories(obstacle_set_check PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Two "hosts" as two network namespaces joined by a veth pair: the sim on host A, the daemon, the
-# waypoint tool and lcm-logger on host B, closed loop over udpm with ttl=1 (lcm.allow_remote).
+# waypoint tool and ikinqp-logger on host B, closed loop over udpm with ttl=1 (lcm.allow_remote).
 #
-#   multihost_test.sh SIM DAEMON WAYPOINTS WAIT_CYCLES REPORT SCENARIO.yaml
+#   multihost_test.sh SIM DAEMON WAYPOINTS WAIT_CYCLES REPORT LOGGER SCENARIO.yaml
 #
 # 1. One host: the same run (same scenario copy, ttl=1) in a namespace that has only lo.
 # 2. Two hosts, ttl=1: passes when the daemon on B ran OK cycles on A's STATE, the sim on A
@@ -11,12 +11,12 @@
 # 3. Two hosts, ttl=0 (same namespaces): nothing crosses; B's daemon never leaves NO_STATE and
 #    A's sim never sees a STATUS.
 # Every process runs under timeout; the namespaces are deleted on exit, failure included. Needs
-# root (ip netns) and lcm-logger. Multicast never touches the machine's own namespace: the veth
+# root (ip netns). Multicast never touches the machine's own namespace: the veth
 # is created inside A with its peer inside B.
 set -u
 
-[ $# -eq 6 ] || { echo "usage: $0 SIM DAEMON WAYPOINTS WAIT_CYCLES REPORT SCENARIO.yaml" >&2; exit 2; }
-sim=$1 daemon=$2 waypoints=$3 wait_cycles=$4 report=$5 scenario=$6
+[ $# -eq 7 ] || { echo "usage: $0 SIM DAEMON WAYPOINTS WAIT_CYCLES REPORT LOGGER SCENARIO.yaml" >&2; exit 2; }
+sim=$1 daemon=$2 waypoints=$3 wait_cycles=$4 report=$5 logger=$6 scenario=$7
 
 # In a $(...) subshell, fail also stops the test itself (USR1 to the main shell).
 fail() {
@@ -28,7 +28,7 @@ trap 'exit 1' USR1
 note() { echo "multihost_test: $*"; }
 
 [ "$(id -u)" -eq 0 ] || fail "needs root (ip netns add)"
-for t in ip lcm-logger timeout awk; do
+for t in ip timeout awk; do
   command -v "$t" > /dev/null || fail "'$t' not found"
 done
 
@@ -141,7 +141,7 @@ start() {
   local ns=$1 name=$2; shift 2
   # Not through nsx: $! must be the service's own pid (ip netns exec execs in place; timeout
   # passes SIGTERM on to the service). --foreground: the service gets our SIGTERM once, not again
-  # through its process group (a second one can kill lcm-logger; see rt-logger).
+  # through its process group.
   ip netns exec "$ns" timeout --foreground --kill-after=3 240 "$@" > "$tmp/$name.txt" 2>&1 &
   pids+=($!) names+=("$name")
 }
@@ -151,7 +151,8 @@ closed_loop() {
   local label=$1 ns_sim=$2 ns=$3
   # The logger first, at real-time priority. Sim and daemon keep their priority: this test runs
   # beside others, and a niced lockstep loop beside a busy test crawls (88 cycles/s seen).
-  start "$ns" "$label.logger" "$(dirname "$0")/rt-logger" "$url1" "$tmp/$label.lcmlog"
+  start "$ns" "$label.logger" "$(dirname "$0")/rt-logger" "$logger" "$url1" "$tmp/$label.lcmlog" \
+    --allow-remote
   sleep 0.5
   start "$ns_sim" "$label.sim" "$sim" --config "$remote" --lockstep
   start "$ns" "$label.daemon" "$daemon" --config "$remote" --lockstep
@@ -165,7 +166,7 @@ closed_loop() {
   wait $driver
   rc=$?
   driver=""
-  sleep 0.3  # lcm-logger writes every 100 ms
+  sleep 0.3  # the logger flushes every 100 ms
   stop_pids
   [ $rc = 0 ] || { tail -n 5 "$tmp/$label".*.txt >&2; fail "$label: ikinqp-wait-cycles exited $rc"; }
   [ -z "$service_errors" ] || fail "$label: services ended with an error:$service_errors"
@@ -265,7 +266,7 @@ for label in one_host two_hosts; do
   states=$(count_of $label STATE) commands=$(count_of $label COMMAND)
   matched=$(grep -o -m 1 -E '[0-9]+ of [0-9]+ COMMAND cycles matched' "$f" | awk '{print $1}')
   # Lockstep: one COMMAND per cycle and one STATE per COMMAND (plus the sim's idle 10 Hz ones).
-  # lcm-logger may drop a few messages on a busy machine.
+  # A few messages may be lost on a busy machine.
   [ "$commands" -ge $((cycles * 98 / 100)) ] && [ "$states" -ge $((commands * 98 / 100)) ] &&
     [ "$matched" -ge $((commands * 98 / 100)) ] ||
     fail "$label: $commands COMMAND, $states STATE, $matched matched (expected >= $cycles, one STATE per COMMAND)"
@@ -292,9 +293,9 @@ awk -v a="${tracking_of[one_host]}" -v b="${tracking_of[two_hosts]}" 'BEGIN { ex
 # 3. Two hosts, ttl=0: the same namespaces, nothing may cross.
 b_rx0=$(counter "$nsb" ikq1 rx_packets) a_rx0=$(counter "$nsa" ikq0 rx_packets)
 start "$nsa" ttl0.sim "$sim" --config "$remote" --lockstep --lcm-url "$url0"
-start "$nsa" ttl0.logger_a "$(dirname "$0")/rt-logger" "$url0" "$tmp/ttl0_a.lcmlog"
+start "$nsa" ttl0.logger_a "$(dirname "$0")/rt-logger" "$logger" "$url0" "$tmp/ttl0_a.lcmlog"
 start "$nsb" ttl0.daemon "$daemon" --config "$remote" --lockstep --lcm-url "$url0"
-start "$nsb" ttl0.logger_b "$(dirname "$0")/rt-logger" "$url0" "$tmp/ttl0_b.lcmlog"
+start "$nsb" ttl0.logger_b "$(dirname "$0")/rt-logger" "$logger" "$url0" "$tmp/ttl0_b.lcmlog"
 sleep 4
 stop_pids
 [ -z "$service_errors" ] || fail "ttl0: services ended with an error:$service_errors"

@@ -29,7 +29,7 @@ driver="$bin/tools/ikinqp-waypoints --config $config --lcm-url '$url' --append-a
 run() {
   rm -f "$log" "$sim_log"
   "$netns" --timeout 250 \
-    --log "$url" "$log" \
+    --log "$bin/tools/logger/ikinqp-logger" "$url" "$log" \
     --service "exec $bin/sim/ikinqp-sim --config $config $sim_mode --lcm-url '$url' 2>$sim_log" \
     --service "$bin/daemon/ikinqp-daemon --config $config $daemon_mode --lcm-url '$url'" \
     -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 500 --timeout 220 \

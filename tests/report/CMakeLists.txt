@@ -7,9 +7,8 @@ if(TARGET ikinqp-report)
   gtest_discover_tests(report_test DISCOVERY_MODE PRE_TEST TEST_PREFIX report.)
 endif()
 
-# ikinqp-replay against real logged runs (lcm-logger, private network namespace, root).
-find_program(IKINQP_LCM_LOGGER lcm-logger)
-if(TARGET ikinqp-replay AND TARGET ikinqp-sim AND IKINQP_LCM_LOGGER)
+# ikinqp-replay against real logged runs (ikinqp-logger, private network namespace, root).
+if(TARGET ikinqp-replay AND TARGET ikinqp-sim)
   add_executable(report_log_cut log_cut.cc)
   target_link_libraries(report_log_cut PRIVATE ikinqp_lcmtypes ikinqp_warnings)
   foreach(mode lockstep realtime realtime_capped)

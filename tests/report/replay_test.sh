@@ -29,7 +29,7 @@ run_lockstep() {
     $obs add 4 sphere 0.02 --at 0.0 -0.2 1.25 && $obs attach 4 left Bracelet_Link && sleep 0.3 &&
     $obs remove 3 && sleep 0.3 && $obs remove 4"
   "$netns" --timeout 200 \
-    --log "$url" "$log" \
+    --log "$bin/tools/logger/ikinqp-logger" "$url" "$log" \
     --service "$bin/sim/ikinqp-sim --config $config --lockstep --lcm-url '$url'" \
     --service "$bin/daemon/ikinqp-daemon --config $config --lockstep --lcm-url '$url'" \
     -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 3000 --timeout 180 \
@@ -40,7 +40,7 @@ run_realtime_capped() { run_realtime; }
 
 run_realtime() {
   "$netns" --timeout 200 \
-    --log "$url" "$log" \
+    --log "$bin/tools/logger/ikinqp-logger" "$url" "$log" \
     --service "$bin/sim/ikinqp-sim --config $config --realtime --lcm-url '$url'" \
     --service "$bin/daemon/ikinqp-daemon --config $config --lcm-url '$url'" \
     -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 3000 --timeout 180 \

@@ -187,7 +187,8 @@ class Feeder {
       }
       const Packet& p = packets_[static_cast<std::size_t>(tag_.seq)];
       tag_.add(p.data.data(), static_cast<int>(p.data.size()));
-      // Older STATEs than a ring holds were superseded unread by the live daemon too.
+      // Up to a ring's worth between two cycles, as the live daemon held them. More: its ring
+      // was full and refused some (REFUSED_FULL), which the log does not place; STATUS differs.
       if (tag_.seq > first_fed) {
         d.io().on_packet(channel_, p.data.data(), static_cast<int>(p.data.size()));
       }
@@ -364,7 +365,7 @@ int run(const Options& o) {
   }
   Daemon::ClockReadings clock;
   d->replay_clock(&clock);
-  Feeder states(logged.inputs[0], LcmIo::Channel::kState, "STATE", 60);
+  Feeder states(logged.inputs[0], LcmIo::Channel::kState, "STATE", LcmIo::kStateQueue);
   Feeder waypoints(logged.inputs[1], LcmIo::Channel::kWaypoint, "WAYPOINT", 1 << 30);
   Feeder obstacles(logged.inputs[2], LcmIo::Channel::kObstacle, "OBSTACLE", 1 << 30);
   Tally t;
