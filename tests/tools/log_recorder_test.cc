@@ -16,6 +16,8 @@
 #include <thread>
 #include <vector>
 
+#include <unistd.h>
+
 namespace ikinqp::tools {
 namespace {
 
@@ -26,8 +28,9 @@ struct Published {
 
 std::vector<Published> read_log(const std::string& path) {
   lcm::LogFile log(path, "r");
-  EXPECT_TRUE(log.good()) << path;
   std::vector<Published> out;
+  EXPECT_TRUE(log.good()) << path;
+  if (!log.good()) return out;
   for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr; e = log.readNextEvent()) {
     const auto* bytes = static_cast<const std::uint8_t*>(e->data);
     out.push_back({e->channel, std::vector<std::uint8_t>(bytes, bytes + e->datalen)});
@@ -40,8 +43,10 @@ std::string test_url() {
   return url == nullptr ? "memq://" : url;
 }
 
+// Per process: ctest runs the memq and the udpm run of this test at once.
 std::string temp_log(const char* name) {
-  return (std::filesystem::temp_directory_path() / name).string();
+  return (std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + "_" + name))
+      .string();
 }
 
 TEST(LogRecorder, ABurstQueuedBeforeItsThreadRunsIsWrittenWholeAndInOrder) {
