@@ -297,6 +297,7 @@ void Controller::build_world(const std::vector<WorldShape>& environment,
     check_data_.emplace_back(*arm.model);
     arm.goal_ik.emplace(*arm.model, GoalIkSettings{});
     arm.q_goal = Eigen::VectorXd::Zero(arm.dof);
+    arm.q_fallback = Eigen::VectorXd::Zero(arm.dof);
     arm.q_leg_start = Eigen::VectorXd::Zero(arm.dof);
   }
   arm_inside_.assign(arms_.size(), 0);
@@ -338,6 +339,7 @@ void Controller::allocate_workspace() {
   q_ = Eigen::VectorXd::Zero(n_);
   v_ = Eigen::VectorXd::Zero(n_);
   v_prev_ = Eigen::VectorXd::Zero(n_);
+  q_path_ = Eigen::VectorXd::Zero(n_);
   a_ = Eigen::VectorXd::Zero(n_);
   v_follow_ = Eigen::VectorXd::Zero(n_);
   optimum_prev_ = Eigen::VectorXd::Zero(n_);

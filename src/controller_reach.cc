@@ -15,6 +15,8 @@ namespace {
 // A collision check of a candidate costs about one world update: counted as this many iterations
 // of the budget, and at most one runs per cycle.
 constexpr int kGoalCheckCost = 10;
+// A candidate's path is checked at this many - 1 inner points (one a cycle).
+constexpr int kPathSamples = 6;
 constexpr double kInfDistance = std::numeric_limits<double>::infinity();
 // A leg ends this long before its segment, so the reference settles on the goal by then: three
 // time constants of the pose feedback at 10/s (0.1 s left the tip 2-20 mm short of a few) [s].
@@ -29,28 +31,78 @@ bool involves(const PairState& p, int arm) noexcept {
   return p.body_a.arm == arm || p.body_b.arm == arm;
 }
 
+bool between_arms(const PairState& p) noexcept {
+  return p.body_a.kind == BodyKind::kArmLink && p.body_b.kind == BodyKind::kArmLink &&
+         p.body_a.arm != p.body_b.arm;
+}
+
 }  // namespace
 
-// The other arms at their goal configurations when they have one, else where they are: an arm's
-// goal must be clear of where the others are going.
-bool Controller::goal_clear(int index, const Eigen::VectorXd& q) noexcept {
+// Arm `index` at q; each other arm at s of its way from where it is to its goal configuration
+// when it has one (s = 1: its goal must be clear of where the others are going), else where it is.
+// arms_only: the pairs between arms only.
+bool Controller::configuration_clear(int index, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                     double s, double clearance, bool arms_only) noexcept {
   for (std::size_t i = 0; i < arms_.size(); ++i) {
     const Arm& other = arms_[i];
+    auto q_other = q_path_.segment(other.offset, other.dof);
     if (static_cast<int>(i) == index) {
-      forward_kinematics(*other.model, q, check_data_[i]);
-    } else if (other.progress.goal == GoalSearch::kFound) {
-      forward_kinematics(*other.model, other.q_goal, check_data_[i]);
+      q_other = q;  // q may be this very segment
     } else {
-      forward_kinematics(*other.model, q_.segment(other.offset, other.dof), check_data_[i]);
+      q_other = q_.segment(other.offset, other.dof);
+      if (other.progress.goal == GoalSearch::kFound) {
+        for (int j = 0; j < other.dof; ++j)
+          q_other[j] += s * joint_move(other.model->joint(j), q_other[j], other.q_goal[j]);
+      }
     }
+    forward_kinematics(*other.model, q_other, check_data_[i]);
   }
   world_->probe(check_data_);  // before the cycle's update(), which links to the last one
-  const double clearance = settings_.d_buff + settings_.goal_clearance;
   for (int k = 0; k < world_->num_pairs(); ++k) {
     const PairState& p = world_->pair(k);
+    if (arms_only && !between_arms(p)) continue;
     if (p.within_influence && involves(p, index) && p.distance < clearance) return false;
   }
   return true;
+}
+
+// With other arms, a goal-clear candidate's straight joint path (the leg's, from where the arm
+// is) is checked at kPathSamples - 1 inner points, one a cycle, against the other arms moving to
+// their goals alike: two straight legs through each other deadlock at d_buff, where the QP slides
+// a leg round a fixed obstacle. The first candidate whose path is clear is taken; when the seeds
+// run out, the first goal-clear one (better than no goal: the other arm may move away).
+void Controller::check_candidate(Arm& arm, int index) noexcept {
+  const Eigen::VectorXd& candidate = arm.goal_ik->candidate();
+  if (arm.path_sample == 0) {
+    if (!configuration_clear(index, candidate, 1.0, settings_.d_buff + settings_.goal_clearance,
+                             false))
+      return;
+    if (arms_.size() == 1) {
+      arm.q_goal = candidate;
+      arm.progress.goal = GoalSearch::kFound;
+      return;
+    }
+    if (!arm.has_fallback) {
+      arm.q_fallback = candidate;
+      arm.has_fallback = true;
+    }
+    arm.path_sample = 1;
+    return;
+  }
+  const double s = static_cast<double>(arm.path_sample) / kPathSamples;
+  auto q_s = q_path_.segment(arm.offset, arm.dof);
+  for (int j = 0; j < arm.dof; ++j) {
+    const double from = q_[arm.offset + j];
+    q_s[j] = from + s * joint_move(arm.model->joint(j), from, candidate[j]);
+  }
+  if (!configuration_clear(index, q_s, s, settings_.d_buff, true)) {
+    arm.path_sample = 0;
+    return;
+  }
+  if (++arm.path_sample < kPathSamples) return;
+  arm.q_goal = candidate;
+  arm.progress.goal = GoalSearch::kFound;
+  arm.path_sample = 0;
 }
 
 void Controller::search_goals() noexcept {
@@ -58,16 +110,16 @@ void Controller::search_goals() noexcept {
   for (std::size_t i = 0; i < arms_.size() && budget > 0; ++i) {
     Arm& arm = arms_[i];
     while (arm.progress.goal == GoalSearch::kSearching && budget > 0) {
-      const GoalIkEvent event = arm.goal_ik->step(budget);
-      if (event == GoalIkEvent::kWorking) break;
-      if (event == GoalIkEvent::kExhausted) {
-        arm.progress.goal = GoalSearch::kNotFound;
-        break;
+      if (arm.path_sample == 0) {
+        const GoalIkEvent event = arm.goal_ik->step(budget);
+        if (event == GoalIkEvent::kWorking) break;
+        if (event == GoalIkEvent::kExhausted) {
+          if (arm.has_fallback) arm.q_goal = arm.q_fallback;
+          arm.progress.goal = arm.has_fallback ? GoalSearch::kFound : GoalSearch::kNotFound;
+          break;
+        }
       }
-      if (goal_clear(static_cast<int>(i), arm.goal_ik->candidate())) {
-        arm.q_goal = arm.goal_ik->candidate();
-        arm.progress.goal = GoalSearch::kFound;
-      }
+      check_candidate(arm, static_cast<int>(i));
       budget = 0;  // one check per cycle: it costs a world update
     }
     budget -= kGoalCheckCost;
@@ -180,6 +232,8 @@ void Controller::track_segment(Arm& arm) noexcept {
     goal.linear() = w.orientation.toRotationMatrix();
     arm.goal_ik->start(goal, q_.segment(arm.offset, arm.dof), arm.q_posture);
     p.goal = settings_.goal_search_budget > 0 ? GoalSearch::kSearching : GoalSearch::kNone;
+    arm.has_fallback = false;
+    arm.path_sample = 0;
     p.id = w.id;
     p.joint_leg = false;
     p.closest = kInfDistance;

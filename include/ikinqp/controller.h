@@ -222,7 +222,10 @@ class Controller {
     // Reach: the goal search of the active segment and its joint-space leg.
     std::optional<GoalIk> goal_ik;
     std::int64_t segments_seen = 0;
-    Eigen::VectorXd q_goal;       // [rad]
+    Eigen::VectorXd q_goal;      // [rad]
+    Eigen::VectorXd q_fallback;  // the first goal-clear candidate, its path not clear [rad]
+    bool has_fallback = false;
+    int path_sample = 0;          // of the candidate's path being checked; 0: none
     Eigen::VectorXd q_leg_start;  // [rad]
     double leg_time = 0.0;        // into the leg [s]
     double leg_duration = 0.0;    // [s]
@@ -285,7 +288,12 @@ class Controller {
   void integrate(const Eigen::Ref<const Eigen::VectorXd>& v) noexcept;
   // Reach: spends the cycle's goal-search budget; before compute_kinematics (it uses the world).
   void search_goals() noexcept;
-  bool goal_clear(int arm, const Eigen::VectorXd& q) noexcept;
+  // Every pair of `arm` (arms_only: with another arm) at least `clearance` apart with it at q
+  // and the other arms at s of the way from where they are to their goals (s = 1: at their goals).
+  bool configuration_clear(int arm, const Eigen::Ref<const Eigen::VectorXd>& q, double s,
+                           double clearance, bool arms_only) noexcept;
+  // Takes, rejects or goes on checking the path of arm's goal candidate; true when done with it.
+  void check_candidate(Arm& arm, int index) noexcept;
   void track_segment(Arm& arm) noexcept;  // after the trajectory step
   struct LegPlan {
     double duration = 0.0;  // the least the joints' limits allow [s]
@@ -311,8 +319,9 @@ class Controller {
   QpProblem follow_qp_;  // min |v - v_follow_|^2 within the constraints of qp_
   QpSolver follow_solver_;
   Eigen::VectorXd q_, v_, v_prev_, a_;
-  Eigen::VectorXd v_follow_;            // the follower's velocity this cycle [rad/s]
-  Eigen::VectorXd optimum_prev_;        // the previous cycle's target [rad/s]
+  Eigen::VectorXd q_path_;        // scratch of configuration_clear: an arm's configuration [rad]
+  Eigen::VectorXd v_follow_;      // the follower's velocity this cycle [rad/s]
+  Eigen::VectorXd optimum_prev_;  // the previous cycle's target [rad/s]
   Eigen::VectorXd lb_free_, ub_free_;   // bounds without the acceleration terms [rad/s]
   Eigen::VectorXd row_distance_;        // d of each collision row's pair this cycle [m]
   Eigen::VectorXd row_hard_lb_;         // each row's bound without collision_jerk [m/s]
@@ -337,7 +346,7 @@ class Controller {
   int solves_ = 0;                                 // solves so far in this cycle
   bool solve_failed_ = false;                      // one of them ended other than kOptimal
   std::span<const SolveTimeCap> replayed_caps_{};  // CycleInput::time_caps of this cycle
-  std::vector<ArmData> check_data_;                // goal configurations' kinematics for goal_clear
+  std::vector<ArmData> check_data_;                // kinematics of configuration_clear
   std::vector<char> arm_inside_;                   // per arm: a pair below d_buff this cycle
 };
 
