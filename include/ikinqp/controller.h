@@ -292,7 +292,7 @@ class Controller {
   // and the other arms at s of the way from where they are to their goals (s = 1: at their goals).
   bool configuration_clear(int arm, const Eigen::Ref<const Eigen::VectorXd>& q, double s,
                            double clearance, bool arms_only) noexcept;
-  // Takes, rejects or goes on checking the path of arm's goal candidate; true when done with it.
+  // Takes, rejects or goes on checking the path of arm's goal candidate (one world update).
   void check_candidate(Arm& arm, int index) noexcept;
   void track_segment(Arm& arm) noexcept;  // after the trajectory step
   struct LegPlan {

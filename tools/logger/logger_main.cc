@@ -2,7 +2,6 @@
 // what LCM had already received and exits. The log is the input of ikinqp-report and ikinqp-replay.
 #include <lcm/lcm-cpp.hpp>
 
-#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <exception>
