@@ -134,7 +134,10 @@ Daemon::~Daemon() {
 void Daemon::reject(const Rejection& why) noexcept {
   ++rejected_;
   ++refusals_[static_cast<std::size_t>(protocol::wire(why.code))];
-  const std::string_view text = why.view();
+  set_last_rejection(why.view());
+}
+
+void Daemon::set_last_rejection(std::string_view text) noexcept {
   const std::size_t n = std::min(text.size(), last_rejection_.size() - 1);
   std::memcpy(last_rejection_.data(), text.data(), n);
   last_rejection_[n] = '\0';
@@ -222,7 +225,24 @@ void Daemon::read() noexcept {
   read_rejections();
   // Lockstep: inputs wait for the read of the cycle they go into (not one woken by a repeated
   // STATE), so an obstacle's lead is always to that cycle's STATE, as a replay applies it.
-  if (lockstep_ && started_ && !new_state_) return;
+  if (!lockstep_ || !started_ || new_state_) read_inputs();
+  if (replay_clock_ != nullptr) adopt_full_refusals();
+}
+
+// After this read's own refusals, so that those a replay makes as the live run did (the
+// controller's full waypoint queue) are not counted twice. The text is the live one: it is the
+// last rejection whichever came last.
+void Daemon::adopt_full_refusals() noexcept {
+  const auto full = static_cast<std::size_t>(protocol::wire(protocol::Refusal::kFull));
+  const std::int64_t missing = replay_clock_->full_refusals - refusals_[full];
+  if (missing <= 0) return;
+  refusals_[full] += missing;
+  rejected_ += missing;
+  adopted_refusals_ += missing;
+  set_last_rejection(replay_clock_->last_rejection);
+}
+
+void Daemon::read_inputs() noexcept {
   // Waypoints wait in their ring until the controller has a state to start from: reset() would
   // forget them.
   if (started_) read_waypoints();

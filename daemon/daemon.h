@@ -12,6 +12,7 @@
 #include <ikinqp/status_t.hpp>
 #include <memory>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "ikinqp/controller.h"
@@ -59,8 +60,14 @@ class Daemon {
     // STATUS.time_cap_*: where the live cycle's solves ran out of time
     std::array<SolveTimeCap, kMaxSolvesPerCycle> time_caps{};
     int num_time_caps = 0;
+    // STATUS.refusals[REFUSED_FULL] and .last_rejection: a receive ring fills when the cycle
+    // thread waits for a core, so how many were refused is a fact of the live run's timing.
+    std::int64_t full_refusals = 0;
+    std::string_view last_rejection;
   };
   void replay_clock(const ClockReadings* readings) noexcept { replay_clock_ = readings; }
+  // Refusals for a full ring taken from the clock readings (those the replay did not make).
+  std::int64_t adopted_refusals() const noexcept { return adopted_refusals_; }
 
  private:
   // Sender's obstacle id per collision-world slot (world id % capacity); -1 = free.
@@ -71,6 +78,9 @@ class Daemon {
 
   void read_states() noexcept;
   void read_rejections() noexcept;
+  void read_inputs() noexcept;  // waypoints and obstacles
+  void adopt_full_refusals() noexcept;
+  void set_last_rejection(std::string_view text) noexcept;  // truncated to fit
   void read_waypoints() noexcept;
   void apply_obstacle(const ObstacleInput& o) noexcept;
   void apply_set(const ObstacleInput& o, std::span<Shape> shapes) noexcept;  // shapes: world [m]
@@ -135,6 +145,7 @@ class Daemon {
   std::int64_t publish_failures_ = 0;
 
   const ClockReadings* replay_clock_ = nullptr;
+  std::int64_t adopted_refusals_ = 0;
   std::int64_t write_utime_ = 0;  // the clock reading of this write() [us]
 
   std::ofstream dump_;

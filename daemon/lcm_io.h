@@ -59,6 +59,11 @@ class LcmIo {
 
   // Runs the receive path on one packet (the receive thread's handler; tests call it directly).
   void on_packet(Channel channel, const void* data, int size) noexcept;
+  // A replay's: a packet the live receive thread refused for a full ring. It is counted in the
+  // channel's tag, as that thread counted it; the count of refusals comes from STATUS.
+  void on_refused_packet(Channel channel, const void* data, int size) noexcept {
+    received_[static_cast<int>(channel)].add(data, size);
+  }
 
   // Cycle thread.
   bool pop_state(StateInput& out) noexcept { return pop(states_, Channel::kState, out); }

@@ -58,7 +58,7 @@ TEST(DaemonStatus, CarriesTheStatsOfEveryCycleTheControllerRan) {
   int relaxed = 0;
   for (int c = 0; c < 400; ++c) {
     state.step = c;
-    state.utime = 1000 * c;
+    state.utime = 1000LL * c;
     const auto sb = encode(state);
     d.io().on_packet(LcmIo::Channel::kState, sb.data(), static_cast<int>(sb.size()));
     if (c == 10) {
@@ -171,6 +171,52 @@ TEST(DaemonStatus, ARestartedStateStreamResyncsAndASecondSenderIsRefused) {
   for (std::size_t j = 0; j < f.state_.arms[0].q.size(); ++j) {
     EXPECT_NEAR(f.d_.command().arms[0].q_ref[j], f.state_.arms[0].q[j], 1e-4) << j;
   }
+}
+
+// A replay (ikinqp-replay) is given the live run's count of refusals for a full ring, which the
+// live timing decided: it counts those it did not make itself, once, with the live text. A packet
+// it marks as refused by the live run advances the channel's tag without being queued.
+TEST(DaemonStatus, AReplayCountsTheLiveRunsFullRingRefusalsOnce) {
+  Fed f("scenario1_floor");
+  Daemon::ClockReadings clock;
+  f.d_.replay_clock(&clock);
+  const int full = ikinqp::status_t::REFUSED_FULL;
+  const std::string live = "STATE: queue full (cycle thread stalled), step 3 dropped";
+  const auto step = [&](std::int64_t refused) {
+    clock.full_refusals = refused;
+    clock.last_rejection = live;
+    f.d_.read();
+    f.d_.update();
+    f.d_.write();
+  };
+  // Six more STATEs than the ring holds between two reads: the replay refuses six itself.
+  const int sent = static_cast<int>(LcmIo::kStateQueue) + 6;
+  for (int k = 0; k < sent; ++k) {
+    ++f.state_.step;
+    f.send(LcmIo::Channel::kState, f.state_);
+  }
+  step(9);  // the live run refused nine
+  EXPECT_EQ(f.d_.status().refusals.at(full), 9);
+  EXPECT_EQ(f.d_.status().rejected_inputs, 9);
+  EXPECT_EQ(f.d_.status().last_rejection, live);
+  EXPECT_EQ(f.d_.adopted_refusals(), 3);
+  EXPECT_EQ(f.d_.status().state_seq, static_cast<std::int64_t>(LcmIo::kStateQueue));
+
+  step(9);  // the same count again adds none
+  EXPECT_EQ(f.d_.status().refusals.at(full), 9);
+  EXPECT_EQ(f.d_.adopted_refusals(), 3);
+
+  ++f.state_.step;
+  const auto refused = encode(f.state_);
+  f.d_.io().on_refused_packet(LcmIo::Channel::kState, refused.data(),
+                              static_cast<int>(refused.size()));
+  ++f.state_.step;
+  f.send(LcmIo::Channel::kState, f.state_);
+  step(10);
+  EXPECT_EQ(f.d_.status().state_seq, sent + 2);
+  EXPECT_EQ(f.d_.status().state_step, f.state_.step);
+  EXPECT_EQ(f.d_.status().refusals.at(full), 10);
+  EXPECT_EQ(f.d_.adopted_refusals(), 4);
 }
 
 }  // namespace

@@ -11,7 +11,7 @@ endif()
 if(TARGET ikinqp-replay AND TARGET ikinqp-sim)
   add_executable(report_log_cut log_cut.cc)
   target_link_libraries(report_log_cut PRIVATE ikinqp_lcmtypes ikinqp_warnings)
-  foreach(mode lockstep realtime realtime_capped)
+  foreach(mode lockstep realtime realtime_capped realtime_stalled)
     add_test(NAME process.replay_${mode}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_test.sh ${mode}
         ${PROJECT_SOURCE_DIR}/tests/process/netns-run ${PROJECT_BINARY_DIR}

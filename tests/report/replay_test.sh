@@ -7,8 +7,11 @@
 # lockstep: the two-arm scenario with waypoints and runtime obstacles (add, move with a velocity,
 # attach, remove). realtime: the daemon at its rate, the sim --realtime, waypoints sent while it
 # runs (over 10 s). realtime_capped: the same with qp_max_time 10 us, so that solves run out of
-# time on any machine: the replay stops them at the same steps (it must say it did). A log the
-# logger lost a packet of is detected by the replay: retried once.
+# time on any machine: the replay stops them at the same steps (it must say it did).
+# realtime_stalled: the same with the daemon (on one core) stopped for 0.3 s mid-run: its STATE
+# goes stale, and the burst that follows overflows its STATE ring; the replay must say it counted
+# those refusals from STATUS. A log the logger lost a packet of is detected by the replay:
+# retried once.
 set -u
 [ $# -eq 6 ] || { echo "replay_test.sh: expected 6 arguments" >&2; exit 2; }
 mode=$1 netns=$2 bin=$3 config=$4 url=$5 dir=$6
@@ -38,11 +41,28 @@ run_lockstep() {
 
 run_realtime_capped() { run_realtime; }
 
-run_realtime() {
+daemon_pid() {  # the pid whose command line is exactly "$*"
+  local p
+  for p in $(pgrep -x ikinqp-daemon); do
+    [ "$(tr '\0' ' ' < "/proc/$p/cmdline" 2> /dev/null)" = "$* " ] && echo "$p"
+  done
+}
+
+run_realtime_stalled() {
+  (sleep 5 && pid=$(daemon_pid "$bin/daemon/ikinqp-daemon" --config "$config" --lcm-url "$url") &&
+    [ -n "$pid" ] && kill -STOP "$pid" && sleep 0.3 && kill -CONT "$pid") &
+  local stall=$!
+  run_realtime "taskset -c 0"
+  local rc=$?
+  wait $stall || { echo "replay_test: the daemon was not stopped and continued"; return 2; }
+  return $rc
+}
+
+run_realtime() {  # [PREFIX of the daemon's command]
   "$netns" --timeout 200 \
     --log "$bin/tools/logger/ikinqp-logger" "$url" "$log" \
     --service "$bin/sim/ikinqp-sim --config $config --realtime --lcm-url '$url'" \
-    --service "$bin/daemon/ikinqp-daemon --config $config --lcm-url '$url'" \
+    --service "${1:-} $bin/daemon/ikinqp-daemon --config $config --lcm-url '$url'" \
     -- "$bin/tools/report/ikinqp-wait-cycles" --lcm-url "$url" --cycles 3000 --timeout 180 \
     -- "$bin/tools/ikinqp-waypoints" --config "$config" --lcm-url "$url" --count 4 --duration 2.5
 }
@@ -65,6 +85,10 @@ fi
 [ $rc -eq 0 ] || { echo "replay_test: the replay differs from the log (exit $rc)"; exit 1; }
 if [ "$mode" = realtime_capped ] && ! grep -q "time cap stopped" "$dir/$mode.replay.txt"; then
   echo "replay_test: no solve of the live run met its 10 us cap: the test proves nothing"
+  exit 1
+fi
+if [ "$mode" = realtime_stalled ] && ! grep -q "refused for a full ring" "$dir/$mode.replay.txt"; then
+  echo "replay_test: the stall overflowed no ring: the test proves nothing"
   exit 1
 fi
 

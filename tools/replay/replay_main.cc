@@ -1,7 +1,8 @@
 // ikinqp-replay: reruns a logged run offline. The real ikinqp::daemon::Daemon on memq:// is fed
 // the log's STATE, WAYPOINT and OBSTACLE packets in the order it received them, as far as each
 // STATUS says its cycle had taken them (STATUS.*_seq, checked by hash), with the clock readings
-// of that STATUS; its COMMAND and STATUS go to a new log and are compared with the log's.
+// of that STATUS (and its count of inputs refused for a full ring, which timing decides); its
+// COMMAND and STATUS go to a new log and are compared with the log's.
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 #include <algorithm>
@@ -39,7 +40,9 @@ constexpr const char* kUsage =
     "  --lockstep / --realtime: the live daemon's mode (default: found from the log)\n"
     "  Exit 0: replayed (without --set: every COMMAND bit-identical); 1: differs; 2: cannot\n"
     "  replay (a cycle or an input missing from the log, a truncated log, a bad option).\n"
-    "  A solve the live run's time cap stopped is stopped at the same step (not with --set).\n";
+    "  A solve the live run's time cap stopped is stopped at the same step (not with --set).\n"
+    "  Inputs the live run refused for a full ring (a stalled cycle thread) are counted from\n"
+    "  its STATUS; a WAYPOINT or OBSTACLE so refused is taken here: such a replay differs.\n";
 
 struct Options {
   std::string log, config, out;
@@ -187,10 +190,12 @@ class Feeder {
       }
       const Packet& p = packets_[static_cast<std::size_t>(tag_.seq)];
       tag_.add(p.data.data(), static_cast<int>(p.data.size()));
-      // Up to a ring's worth between two cycles, as the live daemon held them. More: its ring
-      // was full and refused some (REFUSED_FULL), which the log does not place; STATUS differs.
+      // Up to a ring's worth between two cycles, as the live daemon held them; it refused the
+      // others (REFUSED_FULL). Which ones the log does not say: the newest were taken.
       if (tag_.seq > first_fed) {
         d.io().on_packet(channel_, p.data.data(), static_cast<int>(p.data.size()));
+      } else {
+        d.io().on_refused_packet(channel_, p.data.data(), static_cast<int>(p.data.size()));
       }
     }
     if (static_cast<std::int64_t>(tag_.hash) != hash) {
@@ -246,6 +251,7 @@ struct Tally {
   std::int64_t statuses = 0, cycles = 0, commands = 0, identical = 0, not_in_log = 0;
   std::int64_t status_differs = 0, first_command_diff = -1, first_status_diff = -1;
   std::int64_t capped = 0;  // cycles whose live solves a time cap stopped
+  std::int64_t adopted_refusals = 0;
 };
 
 void write_event(lcm::LogFile* out, std::int64_t t, const std::string& ch,
@@ -300,6 +306,9 @@ void replay_one(Daemon& d, const Status& s, const LoggedRun& run,
 void clock_readings(const ikinqp::status_t& m, bool replay_caps, Daemon::ClockReadings& clock) {
   clock.state_age = m.state_age;
   clock.utime = m.utime;
+  const int full = ikinqp::status_t::REFUSED_FULL;
+  clock.full_refusals = full < m.num_refusal_codes ? m.refusals[static_cast<std::size_t>(full)] : 0;
+  clock.last_rejection = m.last_rejection;
   clock.num_time_caps = 0;
   if (!replay_caps) return;
   const auto n = std::min<std::size_t>(static_cast<std::size_t>(std::max<int>(m.num_time_caps, 0)),
@@ -336,6 +345,12 @@ int report(const Options& o, const Tally& t, const LoggedRun& run) {
         "cycles with a solve the live run's time cap stopped (stopped at the same step "
         "here): %lld\n",
         static_cast<long long>(t.capped));
+  }
+  if (t.adopted_refusals > 0) {
+    std::printf(
+        "inputs the live run refused for a full ring (its timing; counted here from STATUS): "
+        "%lld\n",
+        static_cast<long long>(t.adopted_refusals));
   }
   if (run.truncated) std::printf("the log ends in a cut event (truncated file)\n");
   return verdict(o, t);
@@ -382,6 +397,7 @@ int run(const Options& o) {
     d->read();
     replay_one(*d, s, logged, sc.lcm, out.get(), t);
   }
+  t.adopted_refusals = d->adopted_refusals();
   if (logged.truncated) {
     std::fprintf(stderr, "ikinqp-replay: %s: truncated after cycle %lld (a cut last event)\n",
                  o.log.c_str(), static_cast<long long>(logged.statuses.back().msg.cycle));
