@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # A logged closed-loop run in a private network namespace, replayed offline by ikinqp-replay:
-# every COMMAND bit-identical; a what-if (--set controller.xi=50) differs and --compare names the
-# first differing cycle; ikinqp-report finds no gap in the log; a log without one cycle's STATUS
-# and a cut file stop the replay with a message naming the cycle.
+# every COMMAND bit-identical; a what-if (--set controller.damping=1.0e-2) differs and --compare
+# names the first differing cycle; ikinqp-report finds no gap in the log; a log without one
+# cycle's STATUS and a cut file stop the replay with a message naming the cycle.
 #   replay_test.sh lockstep|realtime NETNS BIN_DIR CONFIG URL DIR
 # lockstep: the two-arm scenario with waypoints and runtime obstacles (add, move with a velocity,
 # attach, remove). realtime: the daemon at its rate, the sim --realtime, waypoints sent while it
@@ -112,11 +112,13 @@ report=$("$bin/tools/report/ikinqp-report" "$log" --no-plots --out "$dir/$mode.r
 echo "$report" | head -3
 echo "$report" | head -3 | grep -q "log complete" || { echo "replay_test: gaps in the log"; exit 1; }
 
-"$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --set controller.xi=50 \
-  --out "$dir/$mode.xi50.lcmlog" --quiet || { echo "replay_test: --set replay failed"; exit 1; }
-cmp=$("$bin/tools/report/ikinqp-report" --compare "$log" "$dir/$mode.xi50.lcmlog" --no-plots \
+# The weight of |v|^2 enters every cycle's QP, so the what-if differs once an arm moves
+# (xi only near a pair: arms a starved run kept apart never used it).
+"$bin/tools/replay/ikinqp-replay" "$log" --config "$config" --set controller.damping=1.0e-2 \
+  --out "$dir/$mode.whatif.lcmlog" --quiet || { echo "replay_test: --set replay failed"; exit 1; }
+cmp=$("$bin/tools/report/ikinqp-report" --compare "$log" "$dir/$mode.whatif.lcmlog" --no-plots \
   --out "$dir/$mode.compare")
 echo "$cmp"
 echo "$cmp" | grep -q "first differing cycle: [0-9]" ||
-  { echo "replay_test: xi = 50 did not differ"; exit 1; }
+  { echo "replay_test: damping = 1e-2 did not differ"; exit 1; }
 exit 0
