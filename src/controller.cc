@@ -481,7 +481,6 @@ void Controller::fill_cost() noexcept {
   auto H = qp_.H();
   auto g = qp_.g();
   H.setZero();
-  const double diag = settings_.damping + settings_.smoothing + settings_.posture;
   for (Arm& arm : arms_) {
     if (arm.progress.joint_leg) {
       fill_leg_cost(arm);
@@ -490,6 +489,13 @@ void Controller::fill_cost() noexcept {
     const int o = arm.offset;
     const int k = arm.dof;
     const PoseSample& d = arm.desired;
+    // The posture steers the redundancy while the pose moves, not in a segment's settle: its
+    // drift in the null space then kept the tip 1-2 mm off the goal at the end of a third of the
+    // missed T = 5 s waypoints.
+    const bool settling =
+        arm.trajectory.active() && d.linear_velocity.isZero() && d.angular_velocity.isZero();
+    const double posture = settling ? 0.0 : settings_.posture;
+    const double diag = settings_.damping + settings_.smoothing + posture;
     Eigen::Matrix<double, 6, 1> w;
     Eigen::Matrix<double, 6, 1> c;
     Eigen::Matrix<double, 6, 1> target;
@@ -511,7 +517,7 @@ void Controller::fill_cost() noexcept {
     const Eigen::Matrix<double, 6, 1> weighted_target = -w.cwiseProduct(target);
     gb.noalias() = arm.jacobian.transpose() * weighted_target;
     gb -= settings_.smoothing * v_prev_.segment(o, k);
-    gb -= settings_.posture * settings_.posture_gain * (arm.q_posture - q_.segment(o, k));
+    gb -= posture * settings_.posture_gain * (arm.q_posture - q_.segment(o, k));
   }
 }
 
