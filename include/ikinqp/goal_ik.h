@@ -21,7 +21,7 @@
 namespace ikinqp {
 
 struct GoalIkSettings {
-  int seeds = 16;                        // starts per search: start, posture, then pseudo-random
+  int seeds = 32;                        // starts per search: start, posture, then pseudo-random
   int iterations_per_seed = 120;         // damped-least-squares steps before a seed is given up
   double position_tolerance = 1e-5;      // candidate: tip within this of the goal [m]
   double orientation_tolerance = 1e-4;   // and within this rotation angle [rad]

@@ -85,12 +85,13 @@ TEST(Reach, InsideAnObstacleIsUnreachable) {
 }
 
 // Left arm's waypoint beyond the right arm (0.5 m across, 0.1 m down from its own tip, the same
-// orientation): configurations exist, the right arm is in the way.
+// orientation) in 2 s: configurations exist, the right arm is in the way. (In 3 s a leg round it
+// gets there since the search has 32 seeds.)
 TEST(Reach, BehindTheOtherArmIsBlockedByIt) {
   auto c = controller(scenario("scenario3_two_arms"));
   const Eigen::Isometry3d left = c->tip_pose(0);
   const Waypoint w =
-      pose_waypoint(left.translation() + Eigen::Vector3d(0.0, -0.5, -0.1), left.linear(), 3.0, 9);
+      pose_waypoint(left.translation() + Eigen::Vector3d(0.0, -0.5, -0.1), left.linear(), 2.0, 9);
   const WaypointProgress p = run_segment(*c, 0, w);
   EXPECT_EQ(p.outcome, WaypointOutcome::kBlocked) << to_string(p.outcome);
   EXPECT_EQ(p.goal, GoalSearch::kFound);
