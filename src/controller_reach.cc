@@ -38,6 +38,15 @@ bool between_arms(const PairState& p) noexcept {
 
 }  // namespace
 
+// The arm at s of its way from where it is to `goal`, continuous joints the short way.
+void Controller::partway(const Arm& arm, const Eigen::VectorXd& goal, double s,
+                         Eigen::Ref<Eigen::VectorXd> out) const noexcept {
+  for (int j = 0; j < arm.dof; ++j) {
+    const double from = q_[arm.offset + j];
+    out[j] = from + s * joint_move(arm.model->joint(j), from, goal[j]);
+  }
+}
+
 // Arm `index` at q; each other arm at s of its way from where it is to its goal configuration
 // when it has one (s = 1: its goal must be clear of where the others are going), else where it is.
 // arms_only: the pairs between arms only.
@@ -48,12 +57,10 @@ bool Controller::configuration_clear(int index, const Eigen::Ref<const Eigen::Ve
     auto q_other = q_path_.segment(other.offset, other.dof);
     if (static_cast<int>(i) == index) {
       q_other = q;  // q may be this very segment
+    } else if (other.progress.goal == GoalSearch::kFound) {
+      partway(other, other.q_goal, s, q_other);
     } else {
       q_other = q_.segment(other.offset, other.dof);
-      if (other.progress.goal == GoalSearch::kFound) {
-        for (int j = 0; j < other.dof; ++j)
-          q_other[j] += s * joint_move(other.model->joint(j), q_other[j], other.q_goal[j]);
-      }
     }
     forward_kinematics(*other.model, q_other, check_data_[i]);
   }
@@ -91,10 +98,7 @@ void Controller::check_candidate(Arm& arm, int index) noexcept {
   }
   const double s = static_cast<double>(arm.path_sample) / kPathSamples;
   auto q_s = q_path_.segment(arm.offset, arm.dof);
-  for (int j = 0; j < arm.dof; ++j) {
-    const double from = q_[arm.offset + j];
-    q_s[j] = from + s * joint_move(arm.model->joint(j), from, candidate[j]);
-  }
+  partway(arm, candidate, s, q_s);
   if (!configuration_clear(index, q_s, s, settings_.d_buff, true)) {
     arm.path_sample = 0;
     return;
