@@ -482,7 +482,7 @@ void Controller::fill_cost() noexcept {
   auto g = qp_.g();
   H.setZero();
   for (Arm& arm : arms_) {
-    if (arm.progress.joint_leg) {
+    if (arm.progress.joint_leg || arm.yielding) {
       fill_leg_cost(arm);
       continue;
     }

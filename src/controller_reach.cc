@@ -26,6 +26,8 @@ constexpr double kLegRamps[] = {0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5};
 // Legs plan for this fraction of the velocity, acceleration and jerk limits: headroom for
 // feedback.
 constexpr double kLegLimitFraction = 0.8;
+// An arm within this of its goal in every joint is there, for a leg that waits for it [rad].
+constexpr double kAtGoal = 0.05;
 
 bool involves(const PairState& p, int arm) noexcept {
   return p.body_a.arm == arm || p.body_b.arm == arm;
@@ -87,6 +89,7 @@ void Controller::check_candidate(Arm& arm, int index) noexcept {
     if (arms_.size() == 1) {
       arm.q_goal = candidate;
       arm.progress.goal = GoalSearch::kFound;
+      ++goals_found_;
       return;
     }
     if (!arm.has_fallback) {
@@ -99,14 +102,86 @@ void Controller::check_candidate(Arm& arm, int index) noexcept {
   const double s = static_cast<double>(arm.path_sample) / kPathSamples;
   auto q_s = q_path_.segment(arm.offset, arm.dof);
   partway(arm, candidate, s, q_s);
-  if (!configuration_clear(index, q_s, s, settings_.d_buff, true)) {
-    arm.path_sample = 0;
+  if (!configuration_clear(index, q_s, arm.path_after ? 1.0 : s, settings_.d_buff, true)) {
+    // Two legs that cross may pass one after the other: the path again, the others at their goals.
+    arm.path_after = !arm.path_after && others_have_goals(index);
+    arm.path_sample = arm.path_after ? 1 : 0;
     return;
   }
   if (++arm.path_sample < kPathSamples) return;
   arm.q_goal = candidate;
   arm.progress.goal = GoalSearch::kFound;
+  ++goals_found_;
+  arm.leg_after = arm.path_after;
   arm.path_sample = 0;
+  arm.path_after = false;
+}
+
+// Some other arm has a goal configuration.
+bool Controller::others_have_goals(int index) const noexcept {
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    if (static_cast<int>(i) != index && arms_[i].progress.goal == GoalSearch::kFound) return true;
+  }
+  return false;
+}
+
+// Some other arm has a goal and is not yet within kAtGoal of it in every joint.
+bool Controller::others_on_their_way(int index) const noexcept {
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    const Arm& other = arms_[i];
+    if (static_cast<int>(i) == index || other.progress.goal != GoalSearch::kFound) continue;
+    for (int j = 0; j < other.dof; ++j) {
+      const double move = joint_move(other.model->joint(j), q_[other.offset + j], other.q_goal[j]);
+      if (std::abs(move) > kAtGoal) return true;
+    }
+  }
+  return false;
+}
+
+// No other arm is searching or on its way to its goal.
+bool Controller::others_at_goals(int index) const noexcept {
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    if (static_cast<int>(i) != index && arms_[i].progress.goal == GoalSearch::kSearching)
+      return false;
+  }
+  return !others_on_their_way(index);
+}
+
+// The active waypoint's goal search, from where the arm is and the others are now.
+void Controller::restart_search(Arm& arm) noexcept {
+  const Waypoint& w = arm.trajectory.current();
+  Eigen::Isometry3d goal = Eigen::Isometry3d::Identity();
+  goal.translation() = w.position;
+  goal.linear() = w.orientation.toRotationMatrix();
+  arm.goal_ik->start(goal, q_.segment(arm.offset, arm.dof), arm.q_posture);
+  arm.progress.goal = settings_.goal_search_budget > 0 ? GoalSearch::kSearching : GoalSearch::kNone;
+  arm.has_fallback = false;
+  arm.path_sample = 0;
+  arm.path_after = false;
+  arm.leg_after = false;
+  arm.leg_waiting = false;
+  arm.search_epoch = goals_found_;
+}
+
+// An arm whose waypoint has no goal configuration gives way: it holds where it is while another
+// arm is on its way to its goal (whose path was checked against this one standing), and searches
+// again when another arm finds a goal (the search checked against where that arm was) and when
+// the others are there. Two arms whose goals seemed to exclude each other then reach one, and
+// the other gets as close as it can without blocking it.
+void Controller::give_way(Arm& arm, int index) noexcept {
+  const bool active = arm.trajectory.active();
+  const bool no_goal = active && arm.progress.goal == GoalSearch::kNotFound;
+  // A search run again while holding holds on.
+  const bool waiting = no_goal || (arm.yielding && arm.progress.goal == GoalSearch::kSearching);
+  const bool hold = active && waiting && others_on_their_way(index);
+  if (hold && !arm.yielding) {  // a leg that stays at its start
+    arm.q_leg_start = q_.segment(arm.offset, arm.dof);
+    arm.q_goal = arm.q_leg_start;
+    arm.leg_time = 0.0;
+    arm.leg_duration = 1.0;
+  }
+  if (no_goal && (arm.search_epoch != goals_found_ || (arm.yielding && !hold))) restart_search(arm);
+  arm.yielding = hold;
 }
 
 void Controller::search_goals() noexcept {
@@ -120,6 +195,7 @@ void Controller::search_goals() noexcept {
         if (event == GoalIkEvent::kExhausted) {
           if (arm.has_fallback) arm.q_goal = arm.q_fallback;
           arm.progress.goal = arm.has_fallback ? GoalSearch::kFound : GoalSearch::kNotFound;
+          if (arm.has_fallback) ++goals_found_;
           break;
         }
       }
@@ -167,6 +243,7 @@ void Controller::start_leg(Arm& arm, const LegPlan& plan) noexcept {
   arm.leg_duration = std::fmax(remaining - kLegSettle, plan.duration);
   arm.leg_ramp = plan.ramp;
   arm.leg_time = 0.0;
+  arm.leg_waiting = arm.leg_after;
   arm.progress.joint_leg = true;
 }
 
@@ -189,6 +266,23 @@ void Controller::fill_leg_cost(Arm& arm) noexcept {
                settings_.smoothing * v_prev_[o + j] -
                settings_.posture * settings_.posture_gain * (arm.q_posture[j] - q_[o + j]);
   }
+}
+
+// A waiting leg holds its start until the others are at their goals, or until only its own
+// time is left; it then takes the rest of the segment, less kLegSettle, or what its limits need.
+void Controller::release_leg(Arm& arm, int index) noexcept {
+  if (!arm.trajectory.active()) {
+    arm.leg_waiting = false;
+    arm.progress.joint_leg = false;
+    return;
+  }
+  const LegPlan plan = plan_leg(arm);
+  const double remaining =
+      arm.trajectory.current().duration - arm.trajectory.segment_time() - kLegSettle;
+  if (!others_at_goals(index) && remaining > plan.duration + dt_) return;
+  arm.leg_waiting = false;
+  arm.leg_duration = std::fmax(remaining, plan.duration);
+  arm.leg_ramp = plan.ramp;
 }
 
 void Controller::end_segment(Arm& arm, int index) noexcept {
@@ -231,23 +325,22 @@ void Controller::track_segment(Arm& arm) noexcept {
   if (arm.trajectory.segments_started() != arm.segments_seen) {  // a new (or restarted) segment
     arm.segments_seen = arm.trajectory.segments_started();
     const Waypoint& w = arm.trajectory.current();
-    Eigen::Isometry3d goal = Eigen::Isometry3d::Identity();
-    goal.translation() = w.position;
-    goal.linear() = w.orientation.toRotationMatrix();
-    arm.goal_ik->start(goal, q_.segment(arm.offset, arm.dof), arm.q_posture);
-    p.goal = settings_.goal_search_budget > 0 ? GoalSearch::kSearching : GoalSearch::kNone;
-    arm.has_fallback = false;
-    arm.path_sample = 0;
+    restart_search(arm);
+    arm.yielding = false;
     p.id = w.id;
     p.joint_leg = false;
     p.closest = kInfDistance;
   }
   p.active = arm.trajectory.active();
-  if (p.joint_leg) {
+  give_way(arm, index);
+  if (p.joint_leg && arm.leg_waiting) {
+    release_leg(arm, index);
+  } else if (p.joint_leg) {
     arm.leg_time = std::fmin(arm.leg_time + dt_, arm.leg_duration);
     // A finished leg holds its goal until the segment ends; after it the pose holds.
     if (!p.active && arm.leg_time >= arm.leg_duration) p.joint_leg = false;
   }
+  p.giving_way = arm.yielding || (p.joint_leg && arm.leg_waiting);
   if (!p.active) return;
   const Waypoint& w = arm.trajectory.current();
   p.progress = std::clamp(arm.trajectory.segment_time() / w.duration, 0.0, 1.0);
@@ -260,7 +353,8 @@ void Controller::track_segment(Arm& arm) noexcept {
   // left: a leg ends on an exact goal configuration, a Cartesian path that recovers late often
   // ends millimetres short (waiting until the last moment a leg fits lost 1-2 % of the T = 15 s
   // waypoints, README).
-  const bool other_configuration = arm.goal_ik->seed() != 0;
+  // A leg that waits for the others holds the arm out of their way from the start.
+  const bool other_configuration = arm.goal_ik->seed() != 0 || arm.leg_after;
   const bool stalled = ep > settings_.stall_position || eo > settings_.stall_orientation;
   if (!other_configuration && !stalled) return;
   const LegPlan plan = plan_leg(arm);

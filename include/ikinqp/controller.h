@@ -131,7 +131,10 @@ struct WaypointProgress {
   bool active = false;    // a segment is running
   double progress = 0.0;  // time into the segment / its duration, in [0, 1]
   GoalSearch goal = GoalSearch::kNone;
-  bool joint_leg = false;      // following the goal configuration in joint space
+  bool joint_leg = false;  // following the goal configuration in joint space
+  // Holding still while other arms go to their goals: no goal of its own (yet), or a leg that
+  // waits for theirs.
+  bool giving_way = false;
   bool inside_buffer = false;  // a pair of this arm is below d_buff: climbing out
   // The most recent segment end; `ended` is true in the cycle it happened.
   bool ended = false;
@@ -225,11 +228,17 @@ class Controller {
     Eigen::VectorXd q_goal;      // [rad]
     Eigen::VectorXd q_fallback;  // the first goal-clear candidate, its path not clear [rad]
     bool has_fallback = false;
-    int path_sample = 0;          // of the candidate's path being checked; 0: none
-    Eigen::VectorXd q_leg_start;  // [rad]
-    double leg_time = 0.0;        // into the leg [s]
-    double leg_duration = 0.0;    // [s]
-    double leg_ramp = 0.5;        // of cruise_scaling
+    int path_sample = 0;  // of the candidate's path being checked; 0: none
+    // The candidate's path is checked with the other arms at their goals: its leg waits for them.
+    bool path_after = false;
+    bool leg_after = false;         // the goal's leg waits until the others are at their goals
+    bool leg_waiting = false;       // on that leg, holding its start
+    bool yielding = false;          // no goal: holding q_leg_start while others go to theirs
+    std::int64_t search_epoch = 0;  // goals_found_ when the search started
+    Eigen::VectorXd q_leg_start;    // [rad]
+    double leg_time = 0.0;          // into the leg [s]
+    double leg_duration = 0.0;      // [s]
+    double leg_ramp = 0.5;          // of cruise_scaling
     WaypointProgress progress;
   };
 
@@ -304,6 +313,13 @@ class Controller {
   };
   LegPlan plan_leg(const Arm& arm) const noexcept;
   void start_leg(Arm& arm, const LegPlan& plan) noexcept;
+  void release_leg(Arm& arm, int index) noexcept;  // a waiting leg: sets off when it may
+  // Reach between arms: who is going where, and an arm with no goal keeping out of the way.
+  bool others_have_goals(int index) const noexcept;
+  bool others_at_goals(int index) const noexcept;
+  bool others_on_their_way(int index) const noexcept;
+  void give_way(Arm& arm, int index) noexcept;
+  void restart_search(Arm& arm) noexcept;  // the active waypoint's, from where the arms are now
   void end_segment(Arm& arm, int index) noexcept;
   void fill_leg_cost(Arm& arm) noexcept;
 
@@ -322,6 +338,7 @@ class Controller {
   QpProblem follow_qp_;  // min |v - v_follow_|^2 within the constraints of qp_
   QpSolver follow_solver_;
   Eigen::VectorXd q_, v_, v_prev_, a_;
+  std::int64_t goals_found_ = 0;  // goal configurations found since set-up, all arms
   Eigen::VectorXd q_path_;        // scratch of configuration_clear: an arm's configuration [rad]
   Eigen::VectorXd v_follow_;      // the follower's velocity this cycle [rad/s]
   Eigen::VectorXd optimum_prev_;  // the previous cycle's target [rad/s]

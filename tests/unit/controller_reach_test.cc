@@ -101,6 +101,61 @@ TEST(Reach, BehindTheOtherArmIsBlockedByIt) {
   EXPECT_NE(pair.find("right/"), std::string::npos) << pair;
 }
 
+// The left arm's waypoint is 2 m out, away from the right arm (no goal configuration); the
+// right arm's is 0.15 m below its tip. While the right arm is on its way to its goal the left
+// one gives way, holding still; once the right arm is there, the left one goes as close as it
+// can, and the search it ran again on the right arm's goal is still empty.
+TEST(Reach, AnArmWithNoGoalGivesWayToOneOnItsWay) {
+  auto c = controller(scenario("scenario3_two_arms"));
+  const Eigen::Isometry3d left = c->tip_pose(0);
+  const Eigen::Isometry3d right = c->tip_pose(1);
+  const Waypoint out =
+      pose_waypoint(left.translation() + Eigen::Vector3d(0.0, 2.0, 0.0), left.linear(), 6.0, 20);
+  const Waypoint below = pose_waypoint(right.translation() + Eigen::Vector3d(0.0, 0.0, -0.15),
+                                       right.linear(), 6.0, 21);
+  ASSERT_EQ(c->add_waypoint(0, out), WaypointError::kNone);
+  ASSERT_EQ(c->add_waypoint(1, below), WaypointError::kNone);
+  const int cycles = static_cast<int>(std::lround(out.duration / c->dt()));
+  int held = 0;
+  int holds = 0;  // times it began to hold
+  bool holding = false;
+  int first_held = -1;
+  Eigen::VectorXd q_hold;
+  double moved_while_held = 0.0;   // [rad]
+  double distance_released = 0.0;  // of the left tip to its waypoint when it set off [m]
+  for (int k = 0; k < cycles; ++k) {
+    c->update();
+    const WaypointProgress& p = c->waypoint_progress(0);
+    const Eigen::VectorXd q = c->q().segment(c->arm_offset(0), c->arm_dof(0));
+    holds += p.giving_way && !holding ? 1 : 0;
+    holding = p.giving_way;
+    if (p.giving_way) {
+      EXPECT_EQ(c->waypoint_progress(1).goal, GoalSearch::kFound) << "cycle " << k;
+      if (first_held < 0) {
+        first_held = k;
+        q_hold = q;
+      }
+      ++held;
+      moved_while_held = std::fmax(moved_while_held, (q - q_hold).lpNorm<Eigen::Infinity>());
+      distance_released = (c->tip_pose(0).translation() - out.position).norm();
+    }
+  }
+  const WaypointProgress p0 = c->waypoint_progress(0);
+  const WaypointProgress p1 = c->waypoint_progress(1);
+  EXPECT_EQ(p1.outcome, WaypointOutcome::kReached) << to_string(p1.outcome);
+  EXPECT_EQ(p0.outcome, WaypointOutcome::kUnreachable) << to_string(p0.outcome);
+  EXPECT_GT(held, 0);
+  EXPECT_EQ(holds, 1);
+  EXPECT_EQ(p0.goal, GoalSearch::kNotFound);
+  // It stops from the speed of its search's first cycles: a few centiradians at most.
+  EXPECT_LT(moved_while_held, 0.05);
+  EXPECT_LT(p0.outcome_distance, distance_released - 0.05);
+  std::printf(
+      "held %d cycles from cycle %d, moved %.4f rad; %.3f m from its waypoint then, "
+      "%.3f m at the end\n",
+      held, first_held, moved_while_held, distance_released, p0.outcome_distance);
+}
+
 // A pose of a configuration far from the start in joint space (elbow and wrist turned over):
 // the Cartesian segment alone does not get there, the goal search and its joint leg do.
 TEST(Reach, AnotherArmConfigurationIsReachedByItsLeg) {
