@@ -161,27 +161,42 @@ void Controller::restart_search(Arm& arm) noexcept {
   arm.leg_after = false;
   arm.leg_waiting = false;
   arm.search_epoch = goals_found_;
+  arm.others_were_moving = false;
 }
 
 // An arm whose waypoint has no goal configuration gives way: it holds where it is while another
-// arm is on its way to its goal (whose path was checked against this one standing), and searches
-// again when another arm finds a goal (the search checked against where that arm was) and when
-// the others are there. Two arms whose goals seemed to exclude each other then reach one, and
-// the other gets as close as it can without blocking it.
+// arm is on its way to its goal (whose path was checked against this one standing), and while it
+// is within d_infl of an arm at its goal (moving, it would push that arm off). It searches again
+// when another arm finds a goal (its search checked where that arm was) and when the others
+// arrive. Two arms whose goals seemed to exclude each other then reach one, and the other gets as
+// close as it can without pushing it.
 void Controller::give_way(Arm& arm, int index) noexcept {
   const bool active = arm.trajectory.active();
   const bool no_goal = active && arm.progress.goal == GoalSearch::kNotFound;
+  const bool others_moving = others_on_their_way(index);
   // A search run again while holding holds on.
   const bool waiting = no_goal || (arm.yielding && arm.progress.goal == GoalSearch::kSearching);
-  const bool hold = active && waiting && others_on_their_way(index);
+  const bool hold =
+      active && waiting && (others_moving || (others_have_goals(index) && near_other_arm(index)));
   if (hold && !arm.yielding) {  // a leg that stays at its start
     arm.q_leg_start = q_.segment(arm.offset, arm.dof);
     arm.q_goal = arm.q_leg_start;
     arm.leg_time = 0.0;
     arm.leg_duration = 1.0;
   }
-  if (no_goal && (arm.search_epoch != goals_found_ || (arm.yielding && !hold))) restart_search(arm);
+  if (no_goal && (arm.search_epoch != goals_found_ || (arm.others_were_moving && !others_moving)))
+    restart_search(arm);
   arm.yielding = hold;
+  arm.others_were_moving = others_moving;
+}
+
+// A pair of this arm with another arm is within d_infl (it has a row in the QP).
+bool Controller::near_other_arm(int index) const noexcept {
+  for (int k = 0; k < world_->num_pairs(); ++k) {
+    const PairState& p = world_->pair(k);
+    if (p.within_influence && between_arms(p) && involves(p, index)) return true;
+  }
+  return false;
 }
 
 void Controller::search_goals() noexcept {

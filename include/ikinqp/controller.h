@@ -231,14 +231,15 @@ class Controller {
     int path_sample = 0;  // of the candidate's path being checked; 0: none
     // The candidate's path is checked with the other arms at their goals: its leg waits for them.
     bool path_after = false;
-    bool leg_after = false;         // the goal's leg waits until the others are at their goals
-    bool leg_waiting = false;       // on that leg, holding its start
-    bool yielding = false;          // no goal: holding q_leg_start while others go to theirs
-    std::int64_t search_epoch = 0;  // goals_found_ when the search started
-    Eigen::VectorXd q_leg_start;    // [rad]
-    double leg_time = 0.0;          // into the leg [s]
-    double leg_duration = 0.0;      // [s]
-    double leg_ramp = 0.5;          // of cruise_scaling
+    bool leg_after = false;           // the goal's leg waits until the others are at their goals
+    bool leg_waiting = false;         // on that leg, holding its start
+    bool yielding = false;            // no goal: holding q_leg_start while others go to theirs
+    std::int64_t search_epoch = 0;    // goals_found_ when the search started
+    bool others_were_moving = false;  // others_on_their_way last cycle
+    Eigen::VectorXd q_leg_start;      // [rad]
+    double leg_time = 0.0;            // into the leg [s]
+    double leg_duration = 0.0;        // [s]
+    double leg_ramp = 0.5;            // of cruise_scaling
     WaypointProgress progress;
   };
 
@@ -319,6 +320,7 @@ class Controller {
   bool others_at_goals(int index) const noexcept;
   bool others_on_their_way(int index) const noexcept;
   void give_way(Arm& arm, int index) noexcept;
+  bool near_other_arm(int index) const noexcept;
   void restart_search(Arm& arm) noexcept;  // the active waypoint's, from where the arms are now
   void end_segment(Arm& arm, int index) noexcept;
   void fill_leg_cost(Arm& arm) noexcept;

@@ -156,6 +156,53 @@ TEST(Reach, AnArmWithNoGoalGivesWayToOneOnItsWay) {
       held, first_held, moved_while_held, distance_released, p0.outcome_distance);
 }
 
+// The left arm's waypoint is the right arm's tip (no goal configuration clear of it) in 6 s, the
+// right arm's 0.1 m below its tip in 2 s. The right arm gets there and stays there: the left arm
+// holds in every cycle it is within d_infl of it (a pair of the two arms has a row in the QP),
+// rather than moving on and pushing it.
+TEST(Reach, AnArmWithNoGoalDoesNotPushOneAtItsGoal) {
+  auto c = controller(scenario("scenario3_two_arms"));
+  const Eigen::Isometry3d left = c->tip_pose(0);
+  const Eigen::Isometry3d right = c->tip_pose(1);
+  const Waypoint onto = pose_waypoint(right.translation(), left.linear(), 6.0, 22);
+  const Waypoint below =
+      pose_waypoint(right.translation() + Eigen::Vector3d(0.0, 0.0, -0.1), right.linear(), 2.0, 23);
+  ASSERT_EQ(c->add_waypoint(0, onto), WaypointError::kNone);
+  ASSERT_EQ(c->add_waypoint(1, below), WaypointError::kNone);
+  const int cycles = static_cast<int>(std::lround(onto.duration / c->dt()));
+  const int arrived = static_cast<int>(std::lround(2.5 / c->dt()));  // the right arm is there
+  int held = 0;
+  int near = 0;  // cycles after `arrived` with a pair of the two arms within d_infl
+  for (int k = 0; k < cycles; ++k) {
+    c->update();
+    EXPECT_GE(c->stats().min_distance, c->settings().d_buff - 1e-3) << "cycle " << k;
+    const bool giving_way = c->waypoint_progress(0).giving_way;
+    held += giving_way ? 1 : 0;
+    const CollisionWorld& world = c->collision_world();
+    bool within = false;
+    for (int i = 0; i < world.num_pairs(); ++i) {
+      const PairState& p = world.pair(i);
+      within = within || (p.within_influence && p.body_a.kind == BodyKind::kArmLink &&
+                          p.body_b.kind == BodyKind::kArmLink && p.body_a.arm != p.body_b.arm);
+    }
+    if (k >= arrived && within && c->waypoint_progress(0).active) {
+      ++near;
+      EXPECT_TRUE(giving_way) << "cycle " << k;
+    }
+  }
+  const WaypointProgress p0 = c->waypoint_progress(0);
+  EXPECT_GT(near, 0);
+  EXPECT_EQ(p0.outcome, WaypointOutcome::kUnreachable) << to_string(p0.outcome);
+  EXPECT_EQ(c->waypoint_progress(1).outcome, WaypointOutcome::kReached);
+  const double right_error = (c->tip_pose(1).translation() - below.position).norm();
+  EXPECT_LT(right_error, 1e-3);
+  EXPECT_GT(held, 0);
+  std::printf(
+      "left held %d of %d cycles (%d near the right arm at its goal), %.3f m from its "
+      "waypoint at the end; right tip %.5f m from its own\n",
+      held, cycles, near, p0.outcome_distance, right_error);
+}
+
 // A pose of a configuration far from the start in joint space (elbow and wrist turned over):
 // the Cartesian segment alone does not get there, the goal search and its joint leg do.
 TEST(Reach, AnotherArmConfigurationIsReachedByItsLeg) {

@@ -398,23 +398,22 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 // posture's pause in a segment's settle was found on prints of the misses over seeds 31-127 and
 // kept for their totals; on seed 11 it cost scenario 2 at T = 5 s 4 waypoints (0.965 -> 0.919),
 // hence that lower floor. Giving way between arms (an arm with no goal holds while another goes
-// to its goal, then searches again; a leg whose path crosses another's waits for it) was kept
-// for its two-arm totals over seeds 31-127 (T = 15 s: 0.879 -> 0.917, no seed lower; T = 5 s:
-// 0.865 -> 0.892, two of nine lower); on the test's seeds it gained two cases and lost two
-// (seed 23 T = 15 s 0.926 -> 0.878, seed 11 T = 5 s 0.926 -> 0.872), hence those floors.
+// to its goal and while it is near one at its goal, and searches again; a leg whose path crosses
+// another's waits for it) was found on prints of the two-arm misses over seeds 31-127 and kept
+// for their totals (README, "Giving way between arms"); the test's seeds gained in all four cases.
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
                          ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.97, 100},
                                            LoopCase{"scenario1_floor", 5.0, 11, 0.97, 100},
                                            LoopCase{"scenario2_sphere", 15.0, 11, 0.97, 100},
                                            LoopCase{"scenario2_sphere", 5.0, 11, 0.90, 100},
                                            LoopCase{"scenario3_two_arms", 15.0, 11, 0.93, 600},
-                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.85, 600},
+                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.92, 600},
                                            LoopCase{"scenario1_floor", 15.0, 23, 0.98, 100},
                                            LoopCase{"scenario1_floor", 5.0, 23, 0.95, 100},
                                            LoopCase{"scenario2_sphere", 15.0, 23, 0.98, 100},
                                            LoopCase{"scenario2_sphere", 5.0, 23, 0.94, 100},
-                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.86, 600},
-                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.84, 600}),
+                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.89, 600},
+                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.92, 600}),
                          [](const ::testing::TestParamInfo<LoopCase>& param) {
                            return std::string(param.param.scenario) + "_T" +
                                   std::to_string(static_cast<int>(param.param.duration)) + "_seed" +
