@@ -44,6 +44,10 @@ constexpr double kJerkCap = 20.0;
 // climbs out on the rows' own terms: a lagging follower, pushed out by the rows' projection,
 // overshot escape_speed by 10 %. Pairs at d_buff to rounding keep the follower. [m]
 constexpr double kFollowerDepth = 1e-3;
+// A pair counts as inside the buffer (climbing out, in the stats and STATUS) when deeper than
+// this: one held at d_buff by its row rests a rounding below it (the experiment's scenario 2 at
+// T = 15 s: 6407 of its 6782 cycles below d_buff within 1 nm of it, the deepest 15 nm) [m].
+constexpr double kInsideDepth = 1e-6;
 // A one-row proof of infeasibility (row_outside_bounds) must miss by this many times the solver's
 // feasibility tolerance: a QP the solver could call solved is never skipped.
 constexpr double kProofMargin = 100.0;
@@ -623,6 +627,8 @@ void Controller::fill_collision_rows() noexcept {
       // Inside the buffer the damper asks xi (d_buff - d), beyond any joint speed for a deep
       // start: the pair climbs out at escape_speed at most, a rate the joints can give.
       approach = std::fmax(approach, -settings_.escape_speed);
+    }
+    if (gap < -kInsideDepth) {
       ++stats_.pairs_inside_buffer;
       for (const BodyRef* b : {&p.body_a, &p.body_b}) {
         if (b->arm >= 0) arm_inside_[static_cast<std::size_t>(b->arm)] = 1;

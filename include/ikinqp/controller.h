@@ -106,7 +106,7 @@ struct CycleStats {
   // The solves of this cycle stopped at qp_max_time, in order (a replay needs them back).
   std::array<SolveTimeCap, kMaxSolvesPerCycle> time_caps{};
   int num_time_caps = 0;
-  int pairs_inside_buffer = 0;  // checked pairs below d_buff: climbing out at escape_speed
+  int pairs_inside_buffer = 0;  // checked pairs over 1 um below d_buff: climbing out
   // follow_jerk: the follower's velocity broke a row and was replaced by the nearest one that
   // keeps them (its acceleration may step, within the cap).
   bool follow_projected = false;
@@ -135,7 +135,7 @@ struct WaypointProgress {
   // Holding still while other arms go to their goals: no goal of its own (yet), or a leg that
   // waits for theirs.
   bool giving_way = false;
-  bool inside_buffer = false;  // a pair of this arm is below d_buff: climbing out
+  bool inside_buffer = false;  // a pair of this arm is over 1 um below d_buff: climbing out
   // The most recent segment end; `ended` is true in the cycle it happened.
   bool ended = false;
   std::int64_t outcomes = 0;  // segments ended since reset()
