@@ -87,9 +87,7 @@ void Controller::check_candidate(Arm& arm, int index) noexcept {
                              false))
       return;
     if (arms_.size() == 1) {
-      arm.q_goal = candidate;
-      arm.progress.goal = GoalSearch::kFound;
-      ++goals_found_;
+      take_goal(arm, candidate);
       return;
     }
     if (!arm.has_fallback) {
@@ -109,12 +107,17 @@ void Controller::check_candidate(Arm& arm, int index) noexcept {
     return;
   }
   if (++arm.path_sample < kPathSamples) return;
-  arm.q_goal = candidate;
-  arm.progress.goal = GoalSearch::kFound;
-  ++goals_found_;
+  take_goal(arm, candidate);
   arm.leg_after = arm.path_after;
   arm.path_sample = 0;
   arm.path_after = false;
+}
+
+// The arm's goal configuration is q, counted in goals_found_ (an arm without one searches again).
+void Controller::take_goal(Arm& arm, const Eigen::VectorXd& q) noexcept {
+  arm.q_goal = q;
+  arm.progress.goal = GoalSearch::kFound;
+  ++goals_found_;
 }
 
 // Some other arm has a goal configuration.
@@ -178,11 +181,11 @@ void Controller::give_way(Arm& arm, int index) noexcept {
   const bool waiting = no_goal || (arm.yielding && arm.progress.goal == GoalSearch::kSearching);
   const bool hold =
       active && waiting && (others_moving || (others_have_goals(index) && near_other_arm(index)));
-  if (hold && !arm.yielding) {  // a leg that stays at its start
+  if (hold && !arm.yielding) {  // a leg that stays at its start: its time stays 0
     arm.q_leg_start = q_.segment(arm.offset, arm.dof);
     arm.q_goal = arm.q_leg_start;
     arm.leg_time = 0.0;
-    arm.leg_duration = 1.0;
+    arm.leg_duration = 1.0;  // any: fill_leg_cost divides by it
   }
   if (no_goal && (arm.search_epoch != goals_found_ || (arm.others_were_moving && !others_moving)))
     restart_search(arm);
@@ -208,9 +211,11 @@ void Controller::search_goals() noexcept {
         const GoalIkEvent event = arm.goal_ik->step(budget);
         if (event == GoalIkEvent::kWorking) break;
         if (event == GoalIkEvent::kExhausted) {
-          if (arm.has_fallback) arm.q_goal = arm.q_fallback;
-          arm.progress.goal = arm.has_fallback ? GoalSearch::kFound : GoalSearch::kNotFound;
-          if (arm.has_fallback) ++goals_found_;
+          if (arm.has_fallback) {
+            take_goal(arm, arm.q_fallback);
+          } else {
+            arm.progress.goal = GoalSearch::kNotFound;
+          }
           break;
         }
       }

@@ -307,6 +307,7 @@ class Controller {
                Eigen::Ref<Eigen::VectorXd> out) const noexcept;
   // Takes, rejects or goes on checking the path of arm's goal candidate (one world update).
   void check_candidate(Arm& arm, int index) noexcept;
+  void take_goal(Arm& arm, const Eigen::VectorXd& q) noexcept;
   void track_segment(Arm& arm) noexcept;  // after the trajectory step
   struct LegPlan {
     double duration = 0.0;  // the least the joints' limits allow [s]

@@ -400,7 +400,8 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 // hence that lower floor. Giving way between arms (an arm with no goal holds while another goes
 // to its goal and while it is near one at its goal, and searches again; a leg whose path crosses
 // another's waits for it) was found on prints of the two-arm misses over seeds 31-127 and kept
-// for their totals (README, "Giving way between arms"); the test's seeds gained in all four cases.
+// for their totals (README, "Giving way between arms"); on the test's seeds it gained three cases
+// and lost one (seed 23 at T = 15 s: 0.926 -> 0.914), hence that lower floor.
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
                          ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.97, 100},
                                            LoopCase{"scenario1_floor", 5.0, 11, 0.97, 100},
