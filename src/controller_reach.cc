@@ -128,26 +128,62 @@ bool Controller::others_have_goals(int index) const noexcept {
   return false;
 }
 
-// Some other arm has a goal and is not yet within kAtGoal of it in every joint.
-bool Controller::others_on_their_way(int index) const noexcept {
+// The arm has a goal and is within kAtGoal of it in every joint.
+bool Controller::at_goal(const Arm& arm) const noexcept {
+  if (arm.progress.goal != GoalSearch::kFound) return false;
+  for (int j = 0; j < arm.dof; ++j) {
+    if (std::abs(joint_move(arm.model->joint(j), q_[arm.offset + j], arm.q_goal[j])) > kAtGoal)
+      return false;
+  }
+  return true;
+}
+
+// Some other arm has a goal and is not yet at it (blocked_only: a goal whose straight path the
+// others block).
+bool Controller::others_on_their_way(int index, bool blocked_only) const noexcept {
   for (std::size_t i = 0; i < arms_.size(); ++i) {
     const Arm& other = arms_[i];
-    if (static_cast<int>(i) == index || other.progress.goal != GoalSearch::kFound) continue;
-    for (int j = 0; j < other.dof; ++j) {
-      const double move = joint_move(other.model->joint(j), q_[other.offset + j], other.q_goal[j]);
-      if (std::abs(move) > kAtGoal) return true;
-    }
+    if (static_cast<int>(i) != index && other.progress.goal == GoalSearch::kFound &&
+        (other.goal_blocked || !blocked_only) && !at_goal(other))
+      return true;
   }
   return false;
 }
 
-// No other arm is searching or on its way to its goal.
+// Some other arm is on its way back to its posture.
+bool Controller::others_retreating(int index) const noexcept {
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    const Arm& other = arms_[i];
+    if (static_cast<int>(i) != index && other.yielding && other.retreating &&
+        other.leg_time < other.leg_duration)
+      return true;
+  }
+  return false;
+}
+
+// An arm before this one has no goal for its active waypoint, or (`still`: this one is making
+// room for it) searches again.
+bool Controller::earlier_without_goal(int index, bool still) const noexcept {
+  for (int i = 0; i < index; ++i) {
+    const Arm& other = arms_[static_cast<std::size_t>(i)];
+    if (!other.trajectory.active()) continue;
+    if (other.progress.goal == GoalSearch::kNotFound) return true;
+    if (still && other.progress.goal == GoalSearch::kSearching) return true;
+  }
+  return false;
+}
+
+// No other arm is searching or on its way to its goal. An arm whose path is blocked is not waited
+// for: it may not get there, and two legs waiting for each other both miss.
 bool Controller::others_at_goals(int index) const noexcept {
   for (std::size_t i = 0; i < arms_.size(); ++i) {
-    if (static_cast<int>(i) != index && arms_[i].progress.goal == GoalSearch::kSearching)
+    const Arm& other = arms_[i];
+    if (static_cast<int>(i) == index) continue;
+    if (other.progress.goal == GoalSearch::kSearching) return false;
+    if (other.progress.goal == GoalSearch::kFound && !other.goal_blocked && !at_goal(other))
       return false;
   }
-  return !others_on_their_way(index);
+  return true;
 }
 
 // The active waypoint's goal search, from where the arm is and the others are now.
@@ -163,6 +199,7 @@ void Controller::restart_search(Arm& arm) noexcept {
   arm.path_after = false;
   arm.leg_after = false;
   arm.leg_waiting = false;
+  arm.goal_blocked = false;
   arm.search_epoch = goals_found_;
   arm.others_were_moving = false;
 }
@@ -172,25 +209,44 @@ void Controller::restart_search(Arm& arm) noexcept {
 // is within d_infl of an arm at its goal (moving, it would push that arm off). It searches again
 // when another arm finds a goal (its search checked where that arm was) and when the others
 // arrive. Two arms whose goals seemed to exclude each other then reach one, and the other gets as
-// close as it can without pushing it.
+// close as it can without pushing it. It goes back to its posture instead of holding when the
+// other's goal is a fallback (its straight path blocked by this arm standing), and when an
+// earlier arm has no goal either: the later arm makes room, the earlier one searches again once
+// it is back.
 void Controller::give_way(Arm& arm, int index) noexcept {
   const bool active = arm.trajectory.active();
   const bool no_goal = active && arm.progress.goal == GoalSearch::kNotFound;
-  const bool others_moving = others_on_their_way(index);
+  const bool others_moving = others_on_their_way(index, false) || others_retreating(index);
   // A search run again while holding holds on.
   const bool waiting = no_goal || (arm.yielding && arm.progress.goal == GoalSearch::kSearching);
-  const bool hold =
-      active && waiting && (others_moving || (others_have_goals(index) && near_other_arm(index)));
-  if (hold && !arm.yielding) {  // a leg that stays at its start: its time stays 0
-    arm.q_leg_start = q_.segment(arm.offset, arm.dof);
-    arm.q_goal = arm.q_leg_start;
-    arm.leg_time = 0.0;
-    arm.leg_duration = 1.0;  // any: fill_leg_cost divides by it
-  }
+  // Two arms without a goal: the later one makes room for the earlier one to search again.
+  const bool defer = waiting && earlier_without_goal(index, arm.retreating);
+  const bool hold = active && waiting &&
+                    (others_moving || defer || (others_have_goals(index) && near_other_arm(index)));
+  // Holding in the way of a blocked leg, or of that search, does not help: back to the posture.
+  const bool retreat = hold && (defer || others_on_their_way(index, true));
+  if (hold && (!arm.yielding || (retreat && !arm.retreating))) start_hold(arm, retreat);
+  if (!hold) arm.retreating = false;
   if (no_goal && (arm.search_epoch != goals_found_ || (arm.others_were_moving && !others_moving)))
     restart_search(arm);
   arm.yielding = hold;
   arm.others_were_moving = others_moving;
+}
+
+// A leg that stays where the arm is (its time stays 0), or (retreat) one back to its posture.
+void Controller::start_hold(Arm& arm, bool retreat) noexcept {
+  arm.q_leg_start = q_.segment(arm.offset, arm.dof);
+  arm.q_goal = arm.q_leg_start;
+  arm.leg_time = 0.0;
+  arm.leg_duration = 1.0;  // any: fill_leg_cost divides by it
+  arm.retreating = retreat;
+  if (!retreat) return;
+  for (int j = 0; j < arm.dof; ++j) {  // a continuous joint turns the short way
+    arm.q_goal[j] = nearest_equivalent(arm.model->joint(j), arm.q_leg_start[j], arm.q_posture[j]);
+  }
+  const LegPlan plan = plan_leg(arm);
+  arm.leg_duration = plan.duration;
+  arm.leg_ramp = plan.ramp;
 }
 
 // A pair of this arm with another arm is within d_infl (it has a row in the QP).
@@ -213,6 +269,7 @@ void Controller::search_goals() noexcept {
         if (event == GoalIkEvent::kExhausted) {
           if (arm.has_fallback) {
             take_goal(arm, arm.q_fallback);
+            arm.goal_blocked = true;
           } else {
             arm.progress.goal = GoalSearch::kNotFound;
           }
@@ -347,6 +404,7 @@ void Controller::track_segment(Arm& arm) noexcept {
     const Waypoint& w = arm.trajectory.current();
     restart_search(arm);
     arm.yielding = false;
+    arm.retreating = false;
     p.id = w.id;
     p.joint_leg = false;
     p.closest = kInfDistance;
@@ -359,6 +417,9 @@ void Controller::track_segment(Arm& arm) noexcept {
     arm.leg_time = std::fmin(arm.leg_time + dt_, arm.leg_duration);
     // A finished leg holds its goal until the segment ends; after it the pose holds.
     if (!p.active && arm.leg_time >= arm.leg_duration) p.joint_leg = false;
+  }
+  if (arm.yielding && arm.retreating) {
+    arm.leg_time = std::fmin(arm.leg_time + dt_, arm.leg_duration);
   }
   p.giving_way = arm.yielding || (p.joint_leg && arm.leg_waiting);
   if (!p.active) return;

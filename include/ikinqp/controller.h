@@ -231,9 +231,14 @@ class Controller {
     int path_sample = 0;  // of the candidate's path being checked; 0: none
     // The candidate's path is checked with the other arms at their goals: its leg waits for them.
     bool path_after = false;
-    bool leg_after = false;           // the goal's leg waits until the others are at their goals
-    bool leg_waiting = false;         // on that leg, holding its start
-    bool yielding = false;            // no goal: holding q_leg_start while others go to theirs
+    bool leg_after = false;    // the goal's leg waits until the others are at their goals
+    bool leg_waiting = false;  // on that leg, holding its start
+    bool yielding = false;     // no goal: holding q_leg_start while others go to theirs
+    // The goal is the fallback: its straight path is not clear of where the others stand.
+    bool goal_blocked = false;
+    // Yielding on a leg back to the posture: out of a blocked leg's way, or making room for an
+    // earlier arm without a goal.
+    bool retreating = false;
     std::int64_t search_epoch = 0;    // goals_found_ when the search started
     bool others_were_moving = false;  // others_on_their_way last cycle
     Eigen::VectorXd q_leg_start;      // [rad]
@@ -319,8 +324,12 @@ class Controller {
   // Reach between arms: who is going where, and an arm with no goal keeping out of the way.
   bool others_have_goals(int index) const noexcept;
   bool others_at_goals(int index) const noexcept;
-  bool others_on_their_way(int index) const noexcept;
+  bool others_on_their_way(int index, bool blocked_only) const noexcept;
+  bool others_retreating(int index) const noexcept;
+  bool earlier_without_goal(int index, bool still) const noexcept;
+  bool at_goal(const Arm& arm) const noexcept;
   void give_way(Arm& arm, int index) noexcept;
+  void start_hold(Arm& arm, bool retreat) noexcept;
   bool near_other_arm(int index) const noexcept;
   void restart_search(Arm& arm) noexcept;  // the active waypoint's, from where the arms are now
   void end_segment(Arm& arm, int index) noexcept;

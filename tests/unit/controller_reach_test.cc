@@ -203,6 +203,60 @@ TEST(Reach, AnArmWithNoGoalDoesNotPushOneAtItsGoal) {
       held, cycles, near, p0.outcome_distance, right_error);
 }
 
+// The right arm first reaches across toward the left one. Then the left arm's waypoint is where
+// the right tip is (no goal configuration clear of the right arm) and the right arm's is 2 m out
+// (none at all). Neither has a goal: the right arm, the later one, goes back to its posture, and
+// the left arm, searching again once it is there, finds a goal and reaches its waypoint. (With
+// the rule turned off the right arm stays where it is and the left arm's search finds no goal.)
+TEST(Reach, OfTwoArmsWithoutAGoalTheLaterMakesRoom) {
+  const config::Scenario sc = scenario("scenario3_two_arms");
+  auto c = controller(sc);
+  const Eigen::Isometry3d left = c->tip_pose(0);
+  const Eigen::Isometry3d right = c->tip_pose(1);
+  const Waypoint across = pose_waypoint(right.translation() + Eigen::Vector3d(0.1, 0.25, -0.1),
+                                        right.linear(), 3.0, 30);
+  ASSERT_EQ(c->add_waypoint(0, pose_waypoint(left.translation(), left.linear(), 3.0, 31)),
+            WaypointError::kNone);
+  EXPECT_EQ(run_segment(*c, 1, across).outcome, WaypointOutcome::kReached);
+  const Eigen::VectorXd posture = config::initial_configuration(sc).segment(7, 7);
+  const auto from_posture = [&] {  // [rad], the largest joint's, continuous joints the short way
+    double d = 0.0;
+    for (int j = 0; j < c->arm_dof(1); ++j) {
+      const double q = c->q()[c->arm_offset(1) + j];
+      d = std::fmax(d, std::abs(joint_move(c->arm_model(1).joint(j), q, posture[j])));
+    }
+    return d;
+  };
+  const double away = from_posture();
+  const Waypoint onto = pose_waypoint(c->tip_pose(1).translation(), left.linear(), 6.0, 32);
+  const Waypoint out = pose_waypoint(c->tip_pose(1).translation() + Eigen::Vector3d(0, -2.0, 0),
+                                     right.linear(), 6.0, 33);
+  ASSERT_EQ(c->add_waypoint(1, out), WaypointError::kNone);
+  int gave_way = 0;
+  double back = away;  // the least from_posture() while giving way
+  EXPECT_TRUE(c->add_waypoint(0, onto) == WaypointError::kNone);
+  const int cycles = static_cast<int>(std::lround(onto.duration / c->dt()));
+  for (int k = 0; k < cycles; ++k) {
+    c->update();
+    EXPECT_GE(c->stats().min_distance, c->settings().d_buff - 1e-3) << "cycle " << k;
+    if (c->waypoint_progress(1).giving_way) {
+      ++gave_way;
+      back = std::fmin(back, from_posture());
+    }
+  }
+  const WaypointProgress p0 = c->waypoint_progress(0);
+  const WaypointProgress p1 = c->waypoint_progress(1);
+  EXPECT_EQ(p1.outcome, WaypointOutcome::kUnreachable) << to_string(p1.outcome);
+  EXPECT_EQ(p0.outcome, WaypointOutcome::kReached) << to_string(p0.outcome);
+  EXPECT_GT(away, 0.3);
+  EXPECT_LT(back, 0.01);
+  EXPECT_EQ(p0.goal, GoalSearch::kFound);
+  std::printf(
+      "right arm %.3f rad from its posture after reaching across, %.4f rad at the closest, giving "
+      "way %d of %d cycles; left arm %.4f m from its waypoint\n",
+      away, back, gave_way, cycles, p0.outcome_distance);
+}
+
 // A pose of a configuration far from the start in joint space (elbow and wrist turned over):
 // the Cartesian segment alone does not get there, the goal search and its joint leg do.
 TEST(Reach, AnotherArmConfigurationIsReachedByItsLeg) {

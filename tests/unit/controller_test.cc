@@ -400,21 +400,23 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 // hence that lower floor. Giving way between arms (an arm with no goal holds while another goes
 // to its goal and while it is near one at its goal, and searches again; a leg whose path crosses
 // another's waits for it) was found on prints of the two-arm misses over seeds 31-127 and kept
-// for their totals (README, "Giving way between arms"); on the test's seeds it gained three cases
-// and lost one (seed 23 at T = 15 s: 0.926 -> 0.914), hence that lower floor.
+// for their totals (README, "Giving way between arms"). Going back to the posture instead (for an
+// arm whose goal's path is blocked, and for an earlier arm without a goal) was found on prints
+// of the misses over seeds 31-127 and checked on seeds 131-173 (README); the two-arm cases now
+// give 0.953-0.968 on the test's seeds, and their floors are the 0.95.
 INSTANTIATE_TEST_SUITE_P(PaperScenarios, ClosedLoop,
                          ::testing::Values(LoopCase{"scenario1_floor", 15.0, 11, 0.97, 100},
                                            LoopCase{"scenario1_floor", 5.0, 11, 0.97, 100},
                                            LoopCase{"scenario2_sphere", 15.0, 11, 0.97, 100},
                                            LoopCase{"scenario2_sphere", 5.0, 11, 0.90, 100},
-                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.93, 600},
-                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.92, 600},
+                                           LoopCase{"scenario3_two_arms", 15.0, 11, 0.95, 600},
+                                           LoopCase{"scenario3_two_arms", 5.0, 11, 0.95, 600},
                                            LoopCase{"scenario1_floor", 15.0, 23, 0.98, 100},
                                            LoopCase{"scenario1_floor", 5.0, 23, 0.95, 100},
                                            LoopCase{"scenario2_sphere", 15.0, 23, 0.98, 100},
                                            LoopCase{"scenario2_sphere", 5.0, 23, 0.94, 100},
-                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.89, 600},
-                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.92, 600}),
+                                           LoopCase{"scenario3_two_arms", 15.0, 23, 0.95, 600},
+                                           LoopCase{"scenario3_two_arms", 5.0, 23, 0.95, 600}),
                          [](const ::testing::TestParamInfo<LoopCase>& param) {
                            return std::string(param.param.scenario) + "_T" +
                                   std::to_string(static_cast<int>(param.param.duration)) + "_seed" +
@@ -552,6 +554,7 @@ TEST(Controller, PaperModeGivesTheSameMotion) {
   sc.controller.acceleration_limit = 0.0;  // terms the paper does not have
   sc.controller.collision_deceleration = 0.0;
   sc.controller.jerk_limit = 0.0;
+  sc.controller.follow_jerk = 0.0;  // legs are planned for it
   auto fast = controller(sc);
   sc.controller = ControllerSettings::paper_mode(sc.controller);
   auto paper = controller(sc);
