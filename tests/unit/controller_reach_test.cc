@@ -203,58 +203,93 @@ TEST(Reach, AnArmWithNoGoalDoesNotPushOneAtItsGoal) {
       held, cycles, near, p0.outcome_distance, right_error);
 }
 
-// The right arm first reaches across toward the left one. Then the left arm's waypoint is where
-// the right tip is (no goal configuration clear of the right arm) and the right arm's is 2 m out
-// (none at all). Neither has a goal: the right arm, the later one, goes back to its posture, and
-// the left arm, searching again once it is there, finds a goal and reaches its waypoint. (With
-// the rule turned off the right arm stays where it is and the left arm's search finds no goal.)
-TEST(Reach, OfTwoArmsWithoutAGoalTheLaterMakesRoom) {
-  const config::Scenario sc = scenario("scenario3_two_arms");
-  auto c = controller(sc);
-  const Eigen::Isometry3d left = c->tip_pose(0);
-  const Eigen::Isometry3d right = c->tip_pose(1);
-  const Waypoint across = pose_waypoint(right.translation() + Eigen::Vector3d(0.1, 0.25, -0.1),
-                                        right.linear(), 3.0, 30);
-  ASSERT_EQ(c->add_waypoint(0, pose_waypoint(left.translation(), left.linear(), 3.0, 31)),
+// The right arm reaches across toward the left one in 3 s, the left arm holding its pose.
+void reach_across(Controller& c) {
+  const Eigen::Isometry3d left = c.tip_pose(0);
+  const Eigen::Isometry3d right = c.tip_pose(1);
+  ASSERT_EQ(c.add_waypoint(0, pose_waypoint(left.translation(), left.linear(), 3.0, 30)),
             WaypointError::kNone);
-  EXPECT_EQ(run_segment(*c, 1, across).outcome, WaypointOutcome::kReached);
+  const Waypoint across = pose_waypoint(right.translation() + Eigen::Vector3d(0.1, 0.25, -0.1),
+                                        right.linear(), 3.0, 31);
+  EXPECT_EQ(run_segment(c, 1, across).outcome, WaypointOutcome::kReached);
+}
+
+// The largest joint angle of `arm` from q, continuous joints the short way [rad].
+double joints_from(const Controller& c, int arm, const Eigen::VectorXd& q) {
+  double d = 0.0;
+  for (int j = 0; j < c.arm_dof(arm); ++j) {
+    d = std::fmax(
+        d, std::abs(joint_move(c.arm_model(arm).joint(j), c.q()[c.arm_offset(arm) + j], q[j])));
+  }
+  return d;
+}
+
+struct MakingRoom {
+  GoalSearch left_goal_first = GoalSearch::kNone;  // when the right arm began to give way
+  int gave_way = 0;                                // cycles
+  double closest = 0.0;  // the right arm to its posture while giving way [rad]
+  WaypointProgress left;
+  WaypointProgress right;
+};
+
+// After reach_across: the left arm's waypoint is `target` and the right arm's 2 m out (no goal
+// configuration at all), both in 6 s.
+MakingRoom run_making_room(const config::Scenario& sc, const Eigen::Vector3d& target) {
+  auto c = controller(sc);
+  reach_across(*c);
+  MakingRoom r;
   const Eigen::VectorXd posture = config::initial_configuration(sc).segment(7, 7);
-  const auto from_posture = [&] {  // [rad], the largest joint's, continuous joints the short way
-    double d = 0.0;
-    for (int j = 0; j < c->arm_dof(1); ++j) {
-      const double q = c->q()[c->arm_offset(1) + j];
-      d = std::fmax(d, std::abs(joint_move(c->arm_model(1).joint(j), q, posture[j])));
-    }
-    return d;
-  };
-  const double away = from_posture();
-  const Waypoint onto = pose_waypoint(c->tip_pose(1).translation(), left.linear(), 6.0, 32);
+  r.closest = joints_from(*c, 1, posture);
+  const Waypoint onto = pose_waypoint(target, c->tip_pose(0).linear(), 6.0, 32);
   const Waypoint out = pose_waypoint(c->tip_pose(1).translation() + Eigen::Vector3d(0, -2.0, 0),
-                                     right.linear(), 6.0, 33);
-  ASSERT_EQ(c->add_waypoint(1, out), WaypointError::kNone);
-  int gave_way = 0;
-  double back = away;  // the least from_posture() while giving way
-  EXPECT_TRUE(c->add_waypoint(0, onto) == WaypointError::kNone);
+                                     c->tip_pose(1).linear(), 6.0, 33);
+  EXPECT_EQ(c->add_waypoint(1, out), WaypointError::kNone);
+  EXPECT_EQ(c->add_waypoint(0, onto), WaypointError::kNone);
   const int cycles = static_cast<int>(std::lround(onto.duration / c->dt()));
   for (int k = 0; k < cycles; ++k) {
     c->update();
     EXPECT_GE(c->stats().min_distance, c->settings().d_buff - 1e-3) << "cycle " << k;
-    if (c->waypoint_progress(1).giving_way) {
-      ++gave_way;
-      back = std::fmin(back, from_posture());
-    }
+    if (!c->waypoint_progress(1).giving_way) continue;
+    if (r.gave_way++ == 0) r.left_goal_first = c->waypoint_progress(0).goal;
+    r.closest = std::fmin(r.closest, joints_from(*c, 1, posture));
   }
-  const WaypointProgress p0 = c->waypoint_progress(0);
-  const WaypointProgress p1 = c->waypoint_progress(1);
-  EXPECT_EQ(p1.outcome, WaypointOutcome::kUnreachable) << to_string(p1.outcome);
-  EXPECT_EQ(p0.outcome, WaypointOutcome::kReached) << to_string(p0.outcome);
-  EXPECT_GT(away, 0.3);
-  EXPECT_LT(back, 0.01);
-  EXPECT_EQ(p0.goal, GoalSearch::kFound);
+  r.left = c->waypoint_progress(0);
+  r.right = c->waypoint_progress(1);
+  EXPECT_EQ(r.right.outcome, WaypointOutcome::kUnreachable) << to_string(r.right.outcome);
   std::printf(
-      "right arm %.3f rad from its posture after reaching across, %.4f rad at the closest, giving "
-      "way %d of %d cycles; left arm %.4f m from its waypoint\n",
-      away, back, gave_way, cycles, p0.outcome_distance);
+      "left arm %s, %.4f m from its waypoint; right arm giving way %d of %d cycles, %.4f rad "
+      "from its posture at the closest\n",
+      to_string(r.left.outcome), r.left.outcome_distance, r.gave_way, cycles, r.closest);
+  return r;
+}
+
+// Then the left arm's waypoint is where the right tip is: no goal configuration clear of the
+// right arm. Neither arm has a goal; the right arm, the later one, goes back to its posture, and
+// the left arm, searching again once it is there, finds a goal and reaches its waypoint. (With
+// the rule turned off the right arm stays where it is, 0.65 rad from its posture, and the left
+// arm's search finds no goal.)
+TEST(Reach, OfTwoArmsWithoutAGoalTheLaterMakesRoom) {
+  const config::Scenario sc = scenario("scenario3_two_arms");
+  auto probe = controller(sc);
+  reach_across(*probe);
+  const MakingRoom r = run_making_room(sc, probe->tip_pose(1).translation());
+  EXPECT_NE(r.left_goal_first, GoalSearch::kFound);
+  EXPECT_LT(r.closest, 0.01);
+  EXPECT_EQ(r.left.goal, GoalSearch::kFound);
+  EXPECT_EQ(r.left.outcome, WaypointOutcome::kReached) << to_string(r.left.outcome);
+}
+
+// Then the left arm's waypoint is low in front of the right arm's base, under its forearm: the
+// left arm finds a goal configuration, but only the fallback, its straight path through the
+// right arm. The right arm, with no goal, goes back to its posture rather than holding in that
+// path, and the left arm gets there. (With the rule turned off the right arm holds 0.63 rad from
+// its posture and the left arm's outcome is BLOCKED.)
+TEST(Reach, AnArmInTheWayOfABlockedLegGoesBackToItsPosture) {
+  const MakingRoom r =
+      run_making_room(scenario("scenario3_two_arms"), Eigen::Vector3d(0.45, -0.35, 0.05));
+  EXPECT_EQ(r.left_goal_first, GoalSearch::kFound);
+  EXPECT_LT(r.closest, 0.01);
+  EXPECT_EQ(r.left.outcome, WaypointOutcome::kReached) << to_string(r.left.outcome);
 }
 
 // A pose of a configuration far from the start in joint space (elbow and wrist turned over):
