@@ -132,8 +132,8 @@ struct WaypointProgress {
   double progress = 0.0;  // time into the segment / its duration, in [0, 1]
   GoalSearch goal = GoalSearch::kNone;
   bool joint_leg = false;  // following the goal configuration in joint space
-  // Holding still while other arms go to their goals: no goal of its own (yet), or a leg that
-  // waits for theirs.
+  // Out of other arms' way: no goal of its own (yet), holding still or going back to its posture,
+  // or a leg that waits for theirs.
   bool giving_way = false;
   bool inside_buffer = false;  // a pair of this arm is over 1 um below d_buff: climbing out
   // The most recent segment end; `ended` is true in the cycle it happened.
