@@ -240,7 +240,7 @@ class Controller {
     // earlier arm without a goal.
     bool retreating = false;
     std::int64_t search_epoch = 0;    // goals_found_ when the search started
-    bool others_were_moving = false;  // others_on_their_way last cycle
+    bool others_were_moving = false;  // others on their way or retreating, last cycle
     Eigen::VectorXd q_leg_start;      // [rad]
     double leg_time = 0.0;            // into the leg [s]
     double leg_duration = 0.0;        // [s]
