@@ -154,8 +154,7 @@ bool Controller::others_on_their_way(int index, bool blocked_only) const noexcep
 bool Controller::others_retreating(int index) const noexcept {
   for (std::size_t i = 0; i < arms_.size(); ++i) {
     const Arm& other = arms_[i];
-    if (static_cast<int>(i) != index && other.yielding && other.retreating &&
-        other.leg_time < other.leg_duration)
+    if (static_cast<int>(i) != index && other.retreating && other.leg_time < other.leg_duration)
       return true;
   }
   return false;
@@ -413,13 +412,10 @@ void Controller::track_segment(Arm& arm) noexcept {
   give_way(arm, index);
   if (p.joint_leg && arm.leg_waiting) {
     release_leg(arm, index);
-  } else if (p.joint_leg) {
+  } else if (p.joint_leg || arm.retreating) {  // never both: a retreating arm has no goal
     arm.leg_time = std::fmin(arm.leg_time + dt_, arm.leg_duration);
     // A finished leg holds its goal until the segment ends; after it the pose holds.
     if (!p.active && arm.leg_time >= arm.leg_duration) p.joint_leg = false;
-  }
-  if (arm.yielding && arm.retreating) {
-    arm.leg_time = std::fmin(arm.leg_time + dt_, arm.leg_duration);
   }
   p.giving_way = arm.yielding || (p.joint_leg && arm.leg_waiting);
   if (!p.active) return;

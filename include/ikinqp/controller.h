@@ -237,7 +237,7 @@ class Controller {
     // The goal is the fallback: its straight path is not clear of where the others stand.
     bool goal_blocked = false;
     // Yielding on a leg back to the posture: out of a blocked leg's way, or making room for an
-    // earlier arm without a goal.
+    // earlier arm without a goal (only while yielding).
     bool retreating = false;
     std::int64_t search_epoch = 0;    // goals_found_ when the search started
     bool others_were_moving = false;  // others on their way or retreating, last cycle

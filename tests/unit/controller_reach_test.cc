@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "controller_fixture.h"
 #include "ikinqp/controller.h"
@@ -232,15 +233,17 @@ struct MakingRoom {
   WaypointProgress right;
 };
 
-// After reach_across: the left arm's waypoint is `target` and the right arm's 2 m out (no goal
-// configuration at all), both in 6 s.
-MakingRoom run_making_room(const config::Scenario& sc, const Eigen::Vector3d& target) {
+// After reach_across: the left arm's waypoint is `target` (none: where the right tip is then) and
+// the right arm's 2 m out (no goal configuration at all), both in 6 s.
+MakingRoom run_making_room(const config::Scenario& sc,
+                           const std::optional<Eigen::Vector3d>& target) {
   auto c = controller(sc);
   reach_across(*c);
   MakingRoom r;
   const Eigen::VectorXd posture = config::initial_configuration(sc).segment(7, 7);
   r.closest = joints_from(*c, 1, posture);
-  const Waypoint onto = pose_waypoint(target, c->tip_pose(0).linear(), 6.0, 32);
+  const Waypoint onto = pose_waypoint(target.value_or(c->tip_pose(1).translation()),
+                                      c->tip_pose(0).linear(), 6.0, 32);
   const Waypoint out = pose_waypoint(c->tip_pose(1).translation() + Eigen::Vector3d(0, -2.0, 0),
                                      c->tip_pose(1).linear(), 6.0, 33);
   EXPECT_EQ(c->add_waypoint(1, out), WaypointError::kNone);
@@ -269,10 +272,7 @@ MakingRoom run_making_room(const config::Scenario& sc, const Eigen::Vector3d& ta
 // the rule turned off the right arm stays where it is, 0.65 rad from its posture, and the left
 // arm's search finds no goal.)
 TEST(Reach, OfTwoArmsWithoutAGoalTheLaterMakesRoom) {
-  const config::Scenario sc = scenario("scenario3_two_arms");
-  auto probe = controller(sc);
-  reach_across(*probe);
-  const MakingRoom r = run_making_room(sc, probe->tip_pose(1).translation());
+  const MakingRoom r = run_making_room(scenario("scenario3_two_arms"), std::nullopt);
   EXPECT_NE(r.left_goal_first, GoalSearch::kFound);
   EXPECT_LT(r.closest, 0.01);
   EXPECT_EQ(r.left.goal, GoalSearch::kFound);
