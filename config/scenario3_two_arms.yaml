@@ -24,8 +24,8 @@ controller:
   acceleration_limit: 10        # [rad/s^2]; joints also brake before their position limits
   collision_deceleration: 1     # [m/s^2]; pairs slow down before d_buff
   jerk_limit: 100               # [rad/s^3]; smooth reference: joint limits approached jerk-limited
-  collision_jerk: 0             # [m/s^3]; off: with follow_jerk 95 it costs 1.4x (two arms), 1.7x (four) the cycle (README)
-  follow_jerk: 320             # [rad/s^3]; the reference follows the QP optimum jerk-limited (README)
+  collision_jerk: 0             # [m/s^3]; off: the rows' profile costs 1.4x (two arms), 1.7x (four) the cycle (README)
+  follow_jerk: 95              # [rad/s^3]; the reference follows the QP optimum jerk-limited (README)
   pose_gain_position: 10
   pose_gain_orientation: 10
   damping: 1.0e-3

@@ -24,7 +24,7 @@ controller:
   acceleration_limit: 10        # [rad/s^2]; joints also brake before their position limits
   collision_deceleration: 1     # [m/s^2]; pairs slow down before d_buff
   jerk_limit: 100               # [rad/s^3]; smooth reference: joint limits approached jerk-limited
-  follow_jerk: 320             # [rad/s^3]; the reference follows the QP optimum jerk-limited (README)
+  follow_jerk: 95              # [rad/s^3]; the reference follows the QP optimum jerk-limited (README)
   pose_gain_position: 10
   pose_gain_orientation: 10
   damping: 1.0e-3

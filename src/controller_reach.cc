@@ -28,6 +28,10 @@ constexpr double kLegRamps[] = {0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5};
 constexpr double kLegLimitFraction = 0.8;
 // An arm within this of its goal in every joint is there, for a leg that waits for it [rad].
 constexpr double kAtGoal = 0.05;
+// The weight of an arm's leg, in joint_leg_weight, while another arm has no goal: the QP shares a
+// collision row's motion between the two arms by their costs, and at 1 an arm without a goal
+// pushed one at its goal off it by 2-200 mm (scratch traces of the two-arm closed loop).
+constexpr double kLegPriority = 100.0;
 
 bool involves(const PairState& p, int arm) noexcept {
   return p.body_a.arm == arm || p.body_b.arm == arm;
@@ -150,6 +154,17 @@ bool Controller::others_on_their_way(int index, bool blocked_only) const noexcep
   return false;
 }
 
+// Some other arm has an active waypoint and no goal configuration for it (yet).
+bool Controller::others_without_goals(int index) const noexcept {
+  for (std::size_t i = 0; i < arms_.size(); ++i) {
+    const Arm& other = arms_[i];
+    if (static_cast<int>(i) != index && other.trajectory.active() &&
+        other.progress.goal != GoalSearch::kFound)
+      return true;
+  }
+  return false;
+}
+
 // Some other arm is on its way back to its posture.
 bool Controller::others_retreating(int index) const noexcept {
   for (std::size_t i = 0; i < arms_.size(); ++i) {
@@ -204,8 +219,9 @@ void Controller::restart_search(Arm& arm) noexcept {
 }
 
 // An arm whose waypoint has no goal configuration gives way: it holds where it is while another
-// arm is on its way to its goal (whose path was checked against this one standing), and while it
-// is within d_infl of an arm at its goal (moving, it would push that arm off). It searches again
+// arm is on its way to its goal (whose path was checked against this one standing), and then
+// while another has a goal (moving again, it would rush at that arm and push it off its goal; at
+// first, while it is within d_infl of one at its goal). It searches again
 // when another arm finds a goal (its search checked where that arm was) and when the others
 // arrive. Two arms whose goals seemed to exclude each other then reach one, and the other gets as
 // close as it can without pushing it. It goes back to its posture instead of holding when the
@@ -220,8 +236,11 @@ void Controller::give_way(Arm& arm, int index) noexcept {
   const bool waiting = no_goal || (arm.yielding && arm.progress.goal == GoalSearch::kSearching);
   // Two arms without a goal: the later one makes room for the earlier one to search again.
   const bool defer = waiting && earlier_without_goal(index, arm.retreating);
-  const bool hold = active && waiting &&
-                    (others_moving || defer || (others_have_goals(index) && near_other_arm(index)));
+  // Once near an arm at its goal it holds on while others have goals: moving off and back again,
+  // it would rush at that arm and push it.
+  const bool near = others_have_goals(index) && (arm.held_near || near_other_arm(index));
+  const bool hold = active && waiting && (others_moving || defer || near);
+  arm.held_near = hold && near;
   // Holding in the way of a blocked leg, or of that search, does not help: back to the posture.
   const bool retreat = hold && (defer || others_on_their_way(index, true));
   if (hold && (!arm.yielding || (retreat && !arm.retreating))) start_hold(arm, retreat);
@@ -328,7 +347,9 @@ void Controller::fill_leg_cost(Arm& arm) noexcept {
   double s = 0.0;
   double ds = 0.0;
   cruise_scaling(arm.leg_ramp, arm.leg_time / arm.leg_duration, s, ds);
-  const double w = settings_.joint_leg_weight;
+  const int index = static_cast<int>(&arm - arms_.data());
+  const bool priority = arm.progress.joint_leg && others_without_goals(index);
+  const double w = settings_.joint_leg_weight * (priority ? kLegPriority : 1.0);
   const double diag = settings_.damping + settings_.smoothing + settings_.posture;
   const int o = arm.offset;
   auto H = qp_.H();
@@ -404,6 +425,7 @@ void Controller::track_segment(Arm& arm) noexcept {
     restart_search(arm);
     arm.yielding = false;
     arm.retreating = false;
+    arm.held_near = false;
     p.id = w.id;
     p.joint_leg = false;
     p.closest = kInfDistance;

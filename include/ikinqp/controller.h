@@ -239,6 +239,7 @@ class Controller {
     // Yielding on a leg back to the posture: out of a blocked leg's way, or making room for an
     // earlier arm without a goal (only while yielding).
     bool retreating = false;
+    bool held_near = false;  // held within d_infl of an arm at its goal: holds on while it has one
     std::int64_t search_epoch = 0;    // goals_found_ when the search started
     bool others_were_moving = false;  // others on their way or retreating, last cycle
     Eigen::VectorXd q_leg_start;      // [rad]
@@ -326,6 +327,7 @@ class Controller {
   bool others_at_goals(int index) const noexcept;
   bool others_on_their_way(int index, bool blocked_only) const noexcept;
   bool others_retreating(int index) const noexcept;
+  bool others_without_goals(int index) const noexcept;
   bool earlier_without_goal(int index, bool still) const noexcept;
   bool at_goal(const Arm& arm) const noexcept;
   void give_way(Arm& arm, int index) noexcept;

@@ -159,8 +159,8 @@ TEST(Reach, AnArmWithNoGoalGivesWayToOneOnItsWay) {
 
 // The left arm's waypoint is the right arm's tip (no goal configuration clear of it) in 6 s, the
 // right arm's 0.1 m below its tip in 2 s. The right arm gets there and stays there: the left arm
-// holds in every cycle it is within d_infl of it (a pair of the two arms has a row in the QP),
-// rather than moving on and pushing it.
+// holds from the first cycle it is within d_infl of it (a pair of the two arms has a row in the
+// QP) to the end of its segment, rather than moving on and pushing it.
 TEST(Reach, AnArmWithNoGoalDoesNotPushOneAtItsGoal) {
   auto c = controller(scenario("scenario3_two_arms"));
   const Eigen::Isometry3d left = c->tip_pose(0);
@@ -174,11 +174,14 @@ TEST(Reach, AnArmWithNoGoalDoesNotPushOneAtItsGoal) {
   const int arrived = static_cast<int>(std::lround(2.5 / c->dt()));  // the right arm is there
   int held = 0;
   int near = 0;  // cycles after `arrived` with a pair of the two arms within d_infl
+  int first_near = -1;
+  int released = 0;  // cycles after that, in its segment, that it did not hold
   for (int k = 0; k < cycles; ++k) {
     c->update();
     EXPECT_GE(c->stats().min_distance, c->settings().d_buff - 1e-3) << "cycle " << k;
     const bool giving_way = c->waypoint_progress(0).giving_way;
     held += giving_way ? 1 : 0;
+    if (first_near >= 0 && !giving_way && c->waypoint_progress(0).active) ++released;
     const CollisionWorld& world = c->collision_world();
     bool within = false;
     for (int i = 0; i < world.num_pairs(); ++i) {
@@ -188,20 +191,54 @@ TEST(Reach, AnArmWithNoGoalDoesNotPushOneAtItsGoal) {
     }
     if (k >= arrived && within && c->waypoint_progress(0).active) {
       ++near;
+      if (first_near < 0) first_near = k;
       EXPECT_TRUE(giving_way) << "cycle " << k;
     }
   }
   const WaypointProgress p0 = c->waypoint_progress(0);
   EXPECT_GT(near, 0);
+  EXPECT_EQ(released, 0);  // once near, it holds on: moving off, it would come back at speed
   EXPECT_EQ(p0.outcome, WaypointOutcome::kUnreachable) << to_string(p0.outcome);
   EXPECT_EQ(c->waypoint_progress(1).outcome, WaypointOutcome::kReached);
   const double right_error = (c->tip_pose(1).translation() - below.position).norm();
   EXPECT_LT(right_error, 1e-3);
   EXPECT_GT(held, 0);
   std::printf(
-      "left held %d of %d cycles (%d near the right arm at its goal), %.3f m from its "
-      "waypoint at the end; right tip %.5f m from its own\n",
-      held, cycles, near, p0.outcome_distance, right_error);
+      "left held %d of %d cycles (%d near the right arm at its goal, from cycle %d), %.3f m "
+      "from its waypoint at the end; right tip %.5f m from its own\n",
+      held, cycles, near, first_near, p0.outcome_distance, right_error);
+}
+
+// Ten segments of random waypoints for two arms: in every cycle that an arm is on its joint leg,
+// its block of H weighs the leg kLegPriority (100) times joint_leg_weight while the other arm has
+// no goal configuration, else once: the QP shares a collision row's motion by the arms' costs, so
+// an arm without a goal does not push one on its leg off it.
+TEST(Reach, ALegOutweighsAnArmWithoutAGoal) {
+  const config::Scenario sc = scenario("scenario3_two_arms");
+  auto c = controller(sc);
+  testing::SphereWaypoints streams[2] = {{sc.waypoints, 59}, {sc.waypoints, 59 + 7919}};
+  const double diag = sc.controller.damping + sc.controller.smoothing + sc.controller.posture;
+  int weighed[2] = {0, 0};  // cycles on a leg with the other arm without / with a goal
+  for (int i = 0; i < 10; ++i) {
+    for (int a = 0; a < 2; ++a)
+      ASSERT_EQ(c->add_waypoint(a, streams[a].next(5.0)), WaypointError::kNone);
+    for (int k = 0; k < 5000; ++k) {
+      c->update();
+      for (int a = 0; a < 2; ++a) {
+        if (!c->waypoint_progress(a).joint_leg) continue;
+        const bool other_has_goal = c->waypoint_progress(1 - a).goal == GoalSearch::kFound ||
+                                    !c->waypoint_progress(1 - a).active;
+        const double w = sc.controller.joint_leg_weight * (other_has_goal ? 1.0 : 100.0);
+        const int o = c->arm_offset(a);
+        for (int j = 0; j < 7; ++j) ASSERT_NEAR(c->qp().H()(o + j, o + j), w + diag, 1e-9) << k;
+        ++weighed[other_has_goal ? 1 : 0];
+      }
+    }
+  }
+  EXPECT_GT(weighed[0], 0);
+  EXPECT_GT(weighed[1], 0);
+  std::printf("cycles on a leg: %d with the other arm without a goal, %d with one\n", weighed[0],
+              weighed[1]);
 }
 
 // The right arm reaches across toward the left one in 3 s, the left arm holding its pose.
