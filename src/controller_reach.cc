@@ -30,7 +30,7 @@ constexpr double kLegLimitFraction = 0.8;
 constexpr double kAtGoal = 0.05;
 // The weight of an arm's leg, in joint_leg_weight, while another arm has no goal: the QP shares a
 // collision row's motion between the two arms by their costs, and at 1 an arm without a goal
-// pushed one at its goal off it by 2-200 mm (scratch traces of the two-arm closed loop).
+// pushed one at its goal off it by up to 230 mm (scratch traces of the two-arm closed loop).
 constexpr double kLegPriority = 100.0;
 
 bool involves(const PairState& p, int arm) noexcept {

@@ -440,8 +440,14 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 // another's waits for it) was found on prints of the two-arm misses over seeds 31-127 and kept
 // for their totals (README, "Giving way between arms"). Going back to the posture instead (for an
 // arm whose goal's path is blocked, and for an earlier arm without a goal) was found on prints
-// of the misses over seeds 31-127 and checked on seeds 131-173 (README); the two-arm cases now
-// give 0.953-0.968 on the test's seeds, and their floors are the 0.95.
+// of the misses over seeds 31-127 and checked on seeds 131-173 (README). Arms at their goals
+// staying there (a leg outweighs an arm without a goal; an arm that held near one at its goal
+// holds on) was found on scratch traces of seeds 59, 127 and 137 and kept for the totals of
+// seeds 31-173 with follow_jerk 95 (README, "Arms at their goals stay there"). A single two-arm
+// seed moves by 2-4 % with any change, so the cases not tuned on count four seeds together: 23,
+// and 179, 181, 191 of the ten seeds 179-229 whose totals chose follow_jerk 95 over 320 (picked
+// before any of them ran alone). They give 0.963 and 0.951 at `0cde102`, floors the issue's
+// 0.95; seed 11 alone gives 0.972 and 0.951.
 INSTANTIATE_TEST_SUITE_P(
     PaperScenarios, ClosedLoop,
     ::testing::Values(LoopCase{"scenario1_floor", 15.0, {11}, 0.97, 100},
