@@ -157,6 +157,18 @@ TEST(Reach, AnArmWithNoGoalGivesWayToOneOnItsWay) {
       held, first_held, moved_while_held, distance_released, p0.outcome_distance);
 }
 
+// A pair of the two arms is within d_infl (it has a row in the QP).
+bool arms_near(const Controller& c) {
+  const CollisionWorld& world = c.collision_world();
+  for (int i = 0; i < world.num_pairs(); ++i) {
+    const PairState& p = world.pair(i);
+    if (p.within_influence && p.body_a.kind == BodyKind::kArmLink &&
+        p.body_b.kind == BodyKind::kArmLink && p.body_a.arm != p.body_b.arm)
+      return true;
+  }
+  return false;
+}
+
 // The left arm's waypoint is the right arm's tip (no goal configuration clear of it) in 6 s, the
 // right arm's 0.1 m below its tip in 2 s. The right arm gets there and stays there: the left arm
 // holds from the first cycle it is within d_infl of it (a pair of the two arms has a row in the
@@ -182,13 +194,7 @@ TEST(Reach, AnArmWithNoGoalDoesNotPushOneAtItsGoal) {
     const bool giving_way = c->waypoint_progress(0).giving_way;
     held += giving_way ? 1 : 0;
     if (first_near >= 0 && !giving_way && c->waypoint_progress(0).active) ++released;
-    const CollisionWorld& world = c->collision_world();
-    bool within = false;
-    for (int i = 0; i < world.num_pairs(); ++i) {
-      const PairState& p = world.pair(i);
-      within = within || (p.within_influence && p.body_a.kind == BodyKind::kArmLink &&
-                          p.body_b.kind == BodyKind::kArmLink && p.body_a.arm != p.body_b.arm);
-    }
+    const bool within = arms_near(*c);
     if (k >= arrived && within && c->waypoint_progress(0).active) {
       ++near;
       if (first_near < 0) first_near = k;
@@ -239,6 +245,44 @@ TEST(Reach, ALegOutweighsAnArmWithoutAGoal) {
   EXPECT_GT(weighed[1], 0);
   std::printf("cycles on a leg: %d with the other arm without a goal, %d with one\n", weighed[0],
               weighed[1]);
+}
+
+// Forty segments of random waypoints for two arms (seed 127, T = 5 s): an arm without a goal that
+// gave way within d_infl of the other arm, that arm having its goal, gives way in every later
+// cycle of its segment while that lasts (it has no goal, the other arm has one). Left to hold only
+// while near, it set off whenever the rows let go and came back at speed.
+TEST(Reach, AnArmThatHeldNearOneAtItsGoalHoldsOn) {
+  const config::Scenario sc = scenario("scenario3_two_arms");
+  auto c = controller(sc);
+  testing::SphereWaypoints streams[2] = {{sc.waypoints, 127}, {sc.waypoints, 127 + 7919}};
+  bool latched[2] = {false, false};
+  int latched_cycles = 0;
+  int released = 0;
+  for (int i = 0; i < 40; ++i) {
+    for (int a = 0; a < 2; ++a) {
+      ASSERT_EQ(c->add_waypoint(a, streams[a].next(5.0)), WaypointError::kNone);
+      latched[a] = false;
+    }
+    for (int k = 0; k < 5000; ++k) {
+      c->update();
+      const bool near = arms_near(*c);
+      for (int a = 0; a < 2; ++a) {
+        const WaypointProgress& p = c->waypoint_progress(a);
+        const bool other_has_goal = c->waypoint_progress(1 - a).goal == GoalSearch::kFound;
+        if (!p.active || p.goal == GoalSearch::kFound || !other_has_goal) latched[a] = false;
+        if (latched[a]) {
+          ++latched_cycles;
+          released += p.giving_way ? 0 : 1;
+        }
+        if (p.active && p.giving_way && near && other_has_goal && p.goal != GoalSearch::kFound)
+          latched[a] = true;
+      }
+    }
+  }
+  EXPECT_GT(latched_cycles, 0);
+  EXPECT_EQ(released, 0);
+  std::printf("cycles after holding near an arm at its goal: %d, of them not holding: %d\n",
+              latched_cycles, released);
 }
 
 // The right arm reaches across toward the left one in 3 s, the left arm holding its pose.
