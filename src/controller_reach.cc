@@ -219,13 +219,13 @@ void Controller::restart_search(Arm& arm) noexcept {
 }
 
 // An arm whose waypoint has no goal configuration gives way: it holds where it is while another
-// arm is on its way to its goal (whose path was checked against this one standing), and then
-// while another has a goal (moving again, it would rush at that arm and push it off its goal; at
-// first, while it is within d_infl of one at its goal). It searches again
-// when another arm finds a goal (its search checked where that arm was) and when the others
-// arrive. Two arms whose goals seemed to exclude each other then reach one, and the other gets as
-// close as it can without pushing it. It goes back to its posture instead of holding when the
-// other's goal is a fallback (its straight path blocked by this arm standing), and when an
+// arm is on its way to its goal (whose path was checked against this one standing), and from the
+// first cycle it is within d_infl of an arm at its goal for as long as the others have goals
+// (moving on, it would push that arm off; moving off and back, it came back at speed). It
+// searches again when another arm finds a goal (its search checked where that arm was) and when the
+// others arrive. Two arms whose goals seemed to exclude each other then reach one, and the other
+// gets as close as it can without pushing it. It goes back to its posture instead of holding when
+// the other's goal is a fallback (its straight path blocked by this arm standing), and when an
 // earlier arm has no goal either: the later arm makes room, the earlier one searches again once
 // it is back.
 void Controller::give_way(Arm& arm, int index) noexcept {

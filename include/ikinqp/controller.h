@@ -239,7 +239,8 @@ class Controller {
     // Yielding on a leg back to the posture: out of a blocked leg's way, or making room for an
     // earlier arm without a goal (only while yielding).
     bool retreating = false;
-    bool held_near = false;  // held within d_infl of an arm at its goal: holds on while it has one
+    // Held within d_infl of an arm at its goal: holds on while others have goals.
+    bool held_near = false;
     std::int64_t search_epoch = 0;    // goals_found_ when the search started
     bool others_were_moving = false;  // others on their way or retreating, last cycle
     Eigen::VectorXd q_leg_start;      // [rad]
