@@ -44,10 +44,11 @@ constexpr double kSameQ = 1e-3;  // [rad] q_ref equal to the measured q (the res
 // step 2550 of restart_sim_kill), the servo falls 25-30 mrad behind and overshoots when it
 // catches up: 1.101-1.103 in 5 of 23 runs on 2026-12-21. (Before the sim followed late commands,
 // its applied reference itself lagged up to 0.1 rad behind and the peak was 1.073.) With two
-// arms on follow_jerk 95 one sanitized run of restart_daemon_kill peaked at 1.155 (joint 1 of
-// the left arm, 36 cycles after an ACCELERATION_RELAXED one, 13 mrad behind; 2026-12-24), its
-// COMMANDs within the limit. A jump of the reference shows far above this.
-constexpr double kSpeedMargin = 1.20;
+// arms on follow_jerk 95, real-time runs under the sanitizers peaked at 1.155 (restart_daemon_kill)
+// and 1.312 (restart_other_realtime, joint 10, 7 mrad behind) on 2026-12-24, their COMMANDs within
+// the limit; the normal suite's passed at 1.15. A jump of the reference (a resync's is 2000x a
+// cycle's move) shows far above this.
+constexpr double kSpeedMargin = 1.5;
 constexpr std::int64_t kFakeFirstStep = 1'000'000'000;  // never a step of the real sim
 constexpr int kWaypoints = 4;                           // per arm
 constexpr double kSegment = 2.0;                        // [s] per waypoint
