@@ -5,6 +5,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "ikinqp/controller.h"
 #include "ikinqp_common/controller_setup.h"
@@ -44,5 +45,15 @@ class SphereWaypoints {
   config::WaypointConfig w_;
   std::mt19937_64 rng_;
 };
+
+// One stream per arm, arm a's seeded with seed + 7919 a.
+inline std::vector<SphereWaypoints> arm_waypoint_streams(const config::WaypointConfig& w,
+                                                         std::uint64_t seed, int arms) {
+  std::vector<SphereWaypoints> streams;
+  streams.reserve(static_cast<std::size_t>(arms));
+  for (int a = 0; a < arms; ++a)
+    streams.emplace_back(w, seed + 7919 * static_cast<std::uint64_t>(a));
+  return streams;
+}
 
 }  // namespace ikinqp::testing

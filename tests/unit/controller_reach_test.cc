@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <vector>
 
 #include "controller_fixture.h"
 #include "ikinqp/controller.h"
@@ -222,12 +223,14 @@ TEST(Reach, AnArmWithNoGoalDoesNotPushOneAtItsGoal) {
 TEST(Reach, ALegOutweighsAnArmWithoutAGoal) {
   const config::Scenario sc = scenario("scenario3_two_arms");
   auto c = controller(sc);
-  testing::SphereWaypoints streams[2] = {{sc.waypoints, 59}, {sc.waypoints, 59 + 7919}};
+  std::vector<testing::SphereWaypoints> streams =
+      testing::arm_waypoint_streams(sc.waypoints, 59, 2);
   const double diag = sc.controller.damping + sc.controller.smoothing + sc.controller.posture;
   int weighed[2] = {0, 0};  // cycles on a leg with the other arm without / with a goal
   for (int i = 0; i < 10; ++i) {
     for (int a = 0; a < 2; ++a)
-      ASSERT_EQ(c->add_waypoint(a, streams[a].next(5.0)), WaypointError::kNone);
+      ASSERT_EQ(c->add_waypoint(a, streams[static_cast<std::size_t>(a)].next(5.0)),
+                WaypointError::kNone);
     for (int k = 0; k < 5000; ++k) {
       c->update();
       for (int a = 0; a < 2; ++a) {
@@ -254,13 +257,15 @@ TEST(Reach, ALegOutweighsAnArmWithoutAGoal) {
 TEST(Reach, AnArmThatHeldNearOneAtItsGoalHoldsOn) {
   const config::Scenario sc = scenario("scenario3_two_arms");
   auto c = controller(sc);
-  testing::SphereWaypoints streams[2] = {{sc.waypoints, 127}, {sc.waypoints, 127 + 7919}};
+  std::vector<testing::SphereWaypoints> streams =
+      testing::arm_waypoint_streams(sc.waypoints, 127, 2);
   bool latched[2] = {false, false};
   int latched_cycles = 0;
   int released = 0;
   for (int i = 0; i < 40; ++i) {
     for (int a = 0; a < 2; ++a) {
-      ASSERT_EQ(c->add_waypoint(a, streams[a].next(5.0)), WaypointError::kNone);
+      ASSERT_EQ(c->add_waypoint(a, streams[static_cast<std::size_t>(a)].next(5.0)),
+                WaypointError::kNone);
       latched[a] = false;
     }
     for (int k = 0; k < 5000; ++k) {

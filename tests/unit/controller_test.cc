@@ -279,8 +279,8 @@ LoopReport run_waypoints(const config::Scenario& sc, double duration, int count,
                          std::uint64_t seed) {
   auto c = controller(sc);
   LoopReport r;
-  std::vector<testing::SphereWaypoints> streams;
-  for (int a = 0; a < c->num_arms(); ++a) streams.emplace_back(sc.waypoints, seed + 7919 * a);
+  std::vector<testing::SphereWaypoints> streams =
+      testing::arm_waypoint_streams(sc.waypoints, seed, c->num_arms());
   const int per_segment = static_cast<int>(std::lround(duration / c->dt()));
   long cycles = 0;
   std::mt19937 rng(seed);
