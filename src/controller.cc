@@ -300,7 +300,11 @@ void Controller::build_world(const std::vector<WorldShape>& environment,
     data_.emplace_back(*arm.model);
     check_data_.emplace_back(*arm.model);
     arm.goal_ik.emplace(*arm.model, GoalIkSettings{});
+    GoalIkSettings path_settings;
+    path_settings.seeds = 1;  // the segment's path from its last sample only
+    arm.path_ik.emplace(*arm.model, path_settings);
     arm.q_goal = Eigen::VectorXd::Zero(arm.dof);
+    arm.q_leg_end = arm.q_route = arm.q_route_start = arm.q_via = arm.q_goal;
     arm.q_fallback = Eigen::VectorXd::Zero(arm.dof);
     arm.q_leg_start = Eigen::VectorXd::Zero(arm.dof);
   }

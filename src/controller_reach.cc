@@ -18,9 +18,6 @@ constexpr int kGoalCheckCost = 10;
 // A candidate's path is checked at this many - 1 inner points (one a cycle).
 constexpr int kPathSamples = 6;
 constexpr double kInfDistance = std::numeric_limits<double>::infinity();
-// A leg ends this long before its segment, so the reference settles on the goal by then: three
-// time constants of the pose feedback at 10/s (0.1 s left the tip 2-20 mm short of a few) [s].
-constexpr double kLegSettle = 0.3;
 // The ramps of cruise_scaling a leg chooses from.
 constexpr double kLegRamps[] = {0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5};
 // Legs plan for this fraction of the velocity, acceleration and jerk limits: headroom for
@@ -122,6 +119,7 @@ void Controller::take_goal(Arm& arm, const Eigen::VectorXd& q) noexcept {
   arm.q_goal = q;
   arm.progress.goal = GoalSearch::kFound;
   ++goals_found_;
+  start_route(arm);
 }
 
 // Some other arm has a goal configuration.
@@ -214,6 +212,9 @@ void Controller::restart_search(Arm& arm) noexcept {
   arm.leg_after = false;
   arm.leg_waiting = false;
   arm.goal_blocked = false;
+  arm.route = RouteCheck::kNone;
+  arm.leg_now = false;
+  arm.via = false;
   arm.search_epoch = goals_found_;
   arm.others_were_moving = false;
 }
@@ -254,15 +255,16 @@ void Controller::give_way(Arm& arm, int index) noexcept {
 // A leg that stays where the arm is (its time stays 0), or (retreat) one back to its posture.
 void Controller::start_hold(Arm& arm, bool retreat) noexcept {
   arm.q_leg_start = q_.segment(arm.offset, arm.dof);
-  arm.q_goal = arm.q_leg_start;
+  arm.q_leg_end = arm.q_leg_start;
   arm.leg_time = 0.0;
   arm.leg_duration = 1.0;  // any: fill_leg_cost divides by it
   arm.retreating = retreat;
   if (!retreat) return;
   for (int j = 0; j < arm.dof; ++j) {  // a continuous joint turns the short way
-    arm.q_goal[j] = nearest_equivalent(arm.model->joint(j), arm.q_leg_start[j], arm.q_posture[j]);
+    arm.q_leg_end[j] =
+        nearest_equivalent(arm.model->joint(j), arm.q_leg_start[j], arm.q_posture[j]);
   }
-  const LegPlan plan = plan_leg(arm);
+  const LegPlan plan = plan_leg(arm, arm.q_leg_start, arm.q_leg_end);
   arm.leg_duration = plan.duration;
   arm.leg_ramp = plan.ramp;
 }
@@ -297,14 +299,20 @@ void Controller::search_goals() noexcept {
       check_candidate(arm, static_cast<int>(i));
       budget = 0;  // one check per cycle: it costs a world update
     }
+    if (budget > 0 && arm.route != RouteCheck::kNone) {
+      check_route(arm, static_cast<int>(i), budget);
+      budget = 0;
+    }
     budget -= kGoalCheckCost;
   }
 }
 
-// The fastest cruise_scaling move from the reference now to the goal configuration within
-// kLegLimitFraction of the velocity, acceleration and jerk limits (the follower's, when it has
-// one), over a few ramps: a short ramp for a long move, a long one for a short move.
-Controller::LegPlan Controller::plan_leg(const Arm& arm) const noexcept {
+// The fastest cruise_scaling move from `from` to `to` within kLegLimitFraction of the velocity,
+// acceleration and jerk limits (the follower's, when it has one), over a few ramps: a short ramp
+// for a long move, a long one for a short move.
+Controller::LegPlan Controller::plan_leg(const Arm& arm,
+                                         const Eigen::Ref<const Eigen::VectorXd>& from,
+                                         const Eigen::VectorXd& to) const noexcept {
   const double f = kLegLimitFraction;
   const double a_max = settings_.acceleration_limit * f;
   const double j_max =
@@ -316,8 +324,7 @@ Controller::LegPlan Controller::plan_leg(const Arm& arm) const noexcept {
     const double jerk = 6.0 / (ramp * ramp * (1.0 - ramp));
     double duration = dt_;
     for (int j = 0; j < arm.dof; ++j) {
-      const double move =
-          std::abs(joint_move(arm.model->joint(j), q_[arm.offset + j], arm.q_goal[j]));
+      const double move = std::abs(joint_move(arm.model->joint(j), from[j], to[j]));
       duration = std::fmax(duration, speed * move / (arm.model->velocity_limit()[j] * f));
       if (a_max > 0.0) duration = std::fmax(duration, std::sqrt(acceleration * move / a_max));
       if (j_max > 0.0) duration = std::fmax(duration, std::cbrt(jerk * move / j_max));
@@ -327,15 +334,17 @@ Controller::LegPlan Controller::plan_leg(const Arm& arm) const noexcept {
   return best;
 }
 
-// From the reference now to the goal configuration, in the segment's remaining time less
-// kLegSettle, or longer when the joints' limits need it.
-void Controller::start_leg(Arm& arm, const LegPlan& plan) noexcept {
+// From the reference now to `to`, in the segment's remaining time less kLegSettle (its
+// via_fraction, for the first part of a leg through a via), or longer when the joints' limits
+// need it.
+void Controller::start_leg(Arm& arm, const Eigen::VectorXd& to, const LegPlan& plan) noexcept {
   arm.q_leg_start = q_.segment(arm.offset, arm.dof);
   for (int j = 0; j < arm.dof; ++j) {  // a continuous joint turns the short way
-    arm.q_goal[j] = nearest_equivalent(arm.model->joint(j), arm.q_leg_start[j], arm.q_goal[j]);
+    arm.q_leg_end[j] = nearest_equivalent(arm.model->joint(j), arm.q_leg_start[j], to[j]);
   }
   const double remaining = arm.trajectory.current().duration - arm.trajectory.segment_time();
-  arm.leg_duration = std::fmax(remaining - kLegSettle, plan.duration);
+  const double share = arm.via ? arm.via_fraction : 1.0;
+  arm.leg_duration = std::fmax((remaining - kLegSettle) * share, plan.duration);
   arm.leg_ramp = plan.ramp;
   arm.leg_time = 0.0;
   arm.leg_waiting = arm.leg_after;
@@ -356,7 +365,7 @@ void Controller::fill_leg_cost(Arm& arm) noexcept {
   auto g = qp_.g();
   H.block(o, o, arm.dof, arm.dof).diagonal().setConstant(w + diag);
   for (int j = 0; j < arm.dof; ++j) {
-    const double move = arm.q_goal[j] - arm.q_leg_start[j];
+    const double move = arm.q_leg_end[j] - arm.q_leg_start[j];
     const double q_leg = arm.q_leg_start[j] + s * move;
     const double v_leg = ds / arm.leg_duration * move;
     g[o + j] = -w * (v_leg + settings_.pose_gain_position * (q_leg - q_[o + j])) -
@@ -373,7 +382,7 @@ void Controller::release_leg(Arm& arm, int index) noexcept {
     arm.progress.joint_leg = false;
     return;
   }
-  const LegPlan plan = plan_leg(arm);
+  const LegPlan plan = plan_leg(arm, q_.segment(arm.offset, arm.dof), arm.q_leg_end);
   const double remaining =
       arm.trajectory.current().duration - arm.trajectory.segment_time() - kLegSettle;
   if (!others_at_goals(index) && remaining > plan.duration + dt_) return;
@@ -428,6 +437,7 @@ void Controller::track_segment(Arm& arm) noexcept {
     arm.held_near = false;
     p.id = w.id;
     p.joint_leg = false;
+    p.via_leg = false;
     p.closest = kInfDistance;
   }
   p.active = arm.trajectory.active();
@@ -436,6 +446,10 @@ void Controller::track_segment(Arm& arm) noexcept {
     release_leg(arm, index);
   } else if (p.joint_leg || arm.retreating) {  // never both: a retreating arm has no goal
     arm.leg_time = std::fmin(arm.leg_time + dt_, arm.leg_duration);
+    if (arm.via && arm.leg_time >= arm.leg_duration) {  // at the via: on to the goal
+      arm.via = false;
+      start_leg(arm, arm.q_goal, plan_leg(arm, q_.segment(arm.offset, arm.dof), arm.q_goal));
+    }
     // A finished leg holds its goal until the segment ends; after it the pose holds.
     if (!p.active && arm.leg_time >= arm.leg_duration) p.joint_leg = false;
   }
@@ -444,7 +458,7 @@ void Controller::track_segment(Arm& arm) noexcept {
   const Waypoint& w = arm.trajectory.current();
   p.progress = std::clamp(arm.trajectory.segment_time() / w.duration, 0.0, 1.0);
   p.closest = std::fmin(p.closest, (arm.tip.translation() - w.position).norm());
-  if (p.goal != GoalSearch::kFound || p.joint_leg) return;
+  if (p.goal != GoalSearch::kFound || p.joint_leg || arm.route != RouteCheck::kNone) return;
   const double ep = (arm.desired.position - arm.tip.translation()).norm();
   const double eo = so3_log(arm.desired.rotation * arm.tip.linear().transpose()).norm();
   // A goal only other seeds than the start reach is another arm configuration: a leg at once.
@@ -453,12 +467,14 @@ void Controller::track_segment(Arm& arm) noexcept {
   // ends millimetres short (waiting until the last moment a leg fits lost 1-2 % of the T = 15 s
   // waypoints, README).
   // A leg that waits for the others holds the arm out of their way from the start.
-  const bool other_configuration = arm.goal_ik->seed() != 0 || arm.leg_after;
+  // A route check that found the segment's path blocked and a leg clear: that leg at once.
+  const bool other_configuration = arm.goal_ik->seed() != 0 || arm.leg_after || arm.leg_now;
   const bool stalled = ep > settings_.stall_position || eo > settings_.stall_orientation;
   if (!other_configuration && !stalled) return;
-  const LegPlan plan = plan_leg(arm);
+  const Eigen::VectorXd& to = arm.via ? arm.q_via : arm.q_goal;
+  const LegPlan plan = plan_leg(arm, q_.segment(arm.offset, arm.dof), to);
   const double remaining = w.duration - arm.trajectory.segment_time() - kLegSettle;
-  if (remaining >= plan.duration) start_leg(arm, plan);
+  if (remaining >= plan.duration) start_leg(arm, to, plan);
 }
 
 }  // namespace ikinqp

@@ -138,6 +138,13 @@ void PoseTrajectory::start_segment(const Eigen::Isometry3d& from) noexcept {
   ++segments_started_;
 }
 
+Eigen::Isometry3d PoseTrajectory::path_pose(double s) const noexcept {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = p0_ + s * dp_;
+  pose.linear() = r0_ * so3_exp(s * dw_);
+  return pose;
+}
+
 void PoseTrajectory::step(double dt, const Eigen::Isometry3d& current, PoseSample& out) noexcept {
   ended_ = false;
   if (count_ > 0 && !segment_started_) start_segment(current);

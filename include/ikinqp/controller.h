@@ -123,6 +123,10 @@ enum class WaypointOutcome : std::uint8_t {
 // The goal-configuration search of the active waypoint.
 enum class GoalSearch : std::uint8_t { kNone, kSearching, kFound, kNotFound };
 
+// The route check of a lone arm's goal configuration, in order: the segment's Cartesian path, the
+// straight joint leg, legs through a via configuration.
+enum class RouteCheck : std::uint8_t { kNone, kSegment, kLeg, kVia };
+
 const char* to_string(WaypointOutcome outcome) noexcept;
 
 // Per arm, after each update().
@@ -132,6 +136,9 @@ struct WaypointProgress {
   double progress = 0.0;  // time into the segment / its duration, in [0, 1]
   GoalSearch goal = GoalSearch::kNone;
   bool joint_leg = false;  // following the goal configuration in joint space
+  // The segment's path and straight leg were not clear of the environment: its leg goes by a via
+  // configuration (one arm).
+  bool via_leg = false;
   // Out of other arms' way: no goal of its own (yet), holding still or going back to its posture,
   // or a leg that waits for theirs.
   bool giving_way = false;
@@ -226,6 +233,7 @@ class Controller {
     std::optional<GoalIk> goal_ik;
     std::int64_t segments_seen = 0;
     Eigen::VectorXd q_goal;      // [rad]
+    Eigen::VectorXd q_leg_end;   // where the leg (or hold) goes: the goal, a via or a hold [rad]
     Eigen::VectorXd q_fallback;  // the first goal-clear candidate, its path not clear [rad]
     bool has_fallback = false;
     int path_sample = 0;  // of the candidate's path being checked; 0: none
@@ -243,10 +251,23 @@ class Controller {
     bool held_near = false;
     std::int64_t search_epoch = 0;    // goals_found_ when the search started
     bool others_were_moving = false;  // others on their way or retreating, last cycle
-    Eigen::VectorXd q_leg_start;      // [rad]
-    double leg_time = 0.0;            // into the leg [s]
-    double leg_duration = 0.0;        // [s]
-    double leg_ramp = 0.5;            // of cruise_scaling
+    // Route of a lone arm's goal (controller_route.cc): the segment's path checked against the
+    // environment, then the straight leg, then legs through a via configuration.
+    RouteCheck route = RouteCheck::kNone;
+    bool leg_now = false;       // the segment's path is blocked, a leg is clear: at once
+    bool via = false;           // that leg goes through q_via first (its first part)
+    int route_sample = 0;       // the stage's check in progress
+    int route_candidate = 0;    // via candidates tried
+    double via_fraction = 0.5;  // of the leg's time to q_via
+    std::uint64_t route_random = 0;
+    std::optional<GoalIk> path_ik;  // the segment's poses, from the start seed only
+    Eigen::VectorXd q_route;        // the segment's IK at the last sample [rad]
+    Eigen::VectorXd q_route_start;  // where the arm was when the route check began [rad]
+    Eigen::VectorXd q_via;          // [rad]
+    Eigen::VectorXd q_leg_start;    // [rad]
+    double leg_time = 0.0;          // into the leg [s]
+    double leg_duration = 0.0;      // [s]
+    double leg_ramp = 0.5;          // of cruise_scaling
     WaypointProgress progress;
   };
 
@@ -320,8 +341,12 @@ class Controller {
     double duration = 0.0;  // the least the joints' limits allow [s]
     double ramp = 0.5;      // of cruise_scaling
   };
-  LegPlan plan_leg(const Arm& arm) const noexcept;
-  void start_leg(Arm& arm, const LegPlan& plan) noexcept;
+  LegPlan plan_leg(const Arm& arm, const Eigen::Ref<const Eigen::VectorXd>& from,
+                   const Eigen::VectorXd& to) const noexcept;
+  // A leg ends this long before its segment, so the reference settles on the goal by then: three
+  // time constants of the pose feedback at 10/s (0.1 s left the tip 2-20 mm short of a few) [s].
+  static constexpr double kLegSettle = 0.3;
+  void start_leg(Arm& arm, const Eigen::VectorXd& to, const LegPlan& plan) noexcept;
   void release_leg(Arm& arm, int index) noexcept;  // a waiting leg: sets off when it may
   // Reach between arms: who is going where, and an arm with no goal keeping out of the way.
   bool others_have_goals(int index) const noexcept;
@@ -337,6 +362,15 @@ class Controller {
   void restart_search(Arm& arm) noexcept;  // the active waypoint's, from where the arms are now
   void end_segment(Arm& arm, int index) noexcept;
   void fill_leg_cost(Arm& arm) noexcept;
+  // Route (controller_route.cc): one check a cycle, within search_goals' budget.
+  void start_route(Arm& arm) noexcept;
+  void check_route(Arm& arm, int index, int& budget) noexcept;
+  void check_segment_path(Arm& arm, int index, int& budget) noexcept;
+  void check_straight_leg(Arm& arm, int index) noexcept;
+  void check_via(Arm& arm, int index) noexcept;
+  bool next_via_candidate(Arm& arm) noexcept;
+  bool joint_path_clear(int index, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                        double s) noexcept;
 
   ControllerSettings settings_;
   double dt_;

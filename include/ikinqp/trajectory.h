@@ -80,6 +80,8 @@ class PoseTrajectory {
   // The active segment (while active()): its waypoint and the time into it [s].
   const Waypoint& current() const noexcept { return queue_[static_cast<std::size_t>(head_)]; }
   double segment_time() const noexcept { return t_; }
+  // The active segment's path at s in [0, 1]: 0 its start pose, 1 its waypoint's.
+  Eigen::Isometry3d path_pose(double s) const noexcept;
   // Segments started so far: a change tells a caller a new waypoint became active.
   std::int64_t segments_started() const noexcept { return segments_started_; }
   // The last step() ended a segment at its goal time; its waypoint (until the next step).

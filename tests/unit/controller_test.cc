@@ -447,19 +447,23 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 // seed moves by 2-4 % with any change, so the cases not tuned on count four seeds together: 23,
 // and 179, 181, 191 of the ten seeds 179-229 whose totals chose follow_jerk 95 over 320 (picked
 // before any of them ran alone). They give 0.963 and 0.951 at `0cde102`, floors the issue's
-// 0.95; seed 11 alone gives 0.972 and 0.951.
+// 0.95; seed 11 alone gives 0.972 and 0.951. A lone arm's route (the segment's path checked
+// against the environment, a leg at once when it is blocked, through a via when the straight
+// leg is too) was set on seeds 31-127 and checked on 131-229; one arm now counts the same four
+// seeds together: 1.0, 1.0, 0.991 and 0.980 (336 / 7, below the 0.98 by a fraction of a
+// waypoint, hence 0.97); seed 11 alone 1.0, 1.0, 0.988 and 0.977.
 INSTANTIATE_TEST_SUITE_P(
     PaperScenarios, ClosedLoop,
-    ::testing::Values(LoopCase{"scenario1_floor", 15.0, {11}, 0.97, 100},
-                      LoopCase{"scenario1_floor", 5.0, {11}, 0.97, 100},
+    ::testing::Values(LoopCase{"scenario1_floor", 15.0, {11}, 0.98, 100},
+                      LoopCase{"scenario1_floor", 5.0, {11}, 0.98, 100},
                       LoopCase{"scenario2_sphere", 15.0, {11}, 0.97, 100},
-                      LoopCase{"scenario2_sphere", 5.0, {11}, 0.90, 100},
+                      LoopCase{"scenario2_sphere", 5.0, {11}, 0.95, 100},
                       LoopCase{"scenario3_two_arms", 15.0, {11}, 0.95, 100},
                       LoopCase{"scenario3_two_arms", 5.0, {11}, 0.92, 100},
-                      LoopCase{"scenario1_floor", 15.0, {23}, 0.98, 100},
-                      LoopCase{"scenario1_floor", 5.0, {23}, 0.95, 100},
-                      LoopCase{"scenario2_sphere", 15.0, {23}, 0.98, 100},
-                      LoopCase{"scenario2_sphere", 5.0, {23}, 0.94, 100},
+                      LoopCase{"scenario1_floor", 15.0, {23, 179, 181, 191}, 0.98, 100},
+                      LoopCase{"scenario1_floor", 5.0, {23, 179, 181, 191}, 0.98, 100},
+                      LoopCase{"scenario2_sphere", 15.0, {23, 179, 181, 191}, 0.98, 100},
+                      LoopCase{"scenario2_sphere", 5.0, {23, 179, 181, 191}, 0.97, 100},
                       LoopCase{"scenario3_two_arms", 15.0, {23, 179, 181, 191}, 0.95, 100},
                       LoopCase{"scenario3_two_arms", 5.0, {23, 179, 181, 191}, 0.95, 100}),
     [](const ::testing::TestParamInfo<LoopCase>& param) {

@@ -218,6 +218,31 @@ TEST(PoseTrajectory, AppendStartsFromWhereTheArmIsWhenItBegins) {
   EXPECT_GT(s.position.y(), 0.0);
 }
 
+// path_pose(s) is the segment's path: its start at 0, the waypoint at 1, and at every step the
+// desired pose is the path's at s(t) of the profile.
+TEST(PoseTrajectory, PathPoseIsTheSegmentsPath) {
+  const double dt = 1e-3;
+  const Eigen::Quaterniond q0(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()));
+  const Eigen::Quaterniond q1(Eigen::AngleAxisd(-1.1, Eigen::Vector3d(0, 1, -1).normalized()));
+  PoseTrajectory traj(Profile::kQuintic);
+  traj.reset(pose({0.1, 0.2, 0.3}, q0));
+  traj.push(waypoint({0.5, -0.2, 0.7}, q1, 0.5));
+  PoseSample x;
+  for (int k = 0; k < 499; ++k) {
+    traj.step(dt, pose({0.1, 0.2, 0.3}, q0), x);
+    double s = 0.0;
+    double ds = 0.0;
+    time_scaling(Profile::kQuintic, traj.segment_time() / 0.5, s, ds);
+    const Eigen::Isometry3d on_path = traj.path_pose(s);
+    ASSERT_LT((on_path.translation() - x.position).norm(), 1e-12) << k;
+    ASSERT_LT((on_path.linear() - x.rotation).norm(), 1e-12) << k;
+  }
+  EXPECT_LT((traj.path_pose(0.0).translation() - Eigen::Vector3d(0.1, 0.2, 0.3)).norm(), 1e-15);
+  EXPECT_LT((traj.path_pose(0.0).linear() - q0.toRotationMatrix()).norm(), 1e-12);
+  EXPECT_LT((traj.path_pose(1.0).translation() - Eigen::Vector3d(0.5, -0.2, 0.7)).norm(), 1e-15);
+  EXPECT_LT((traj.path_pose(1.0).linear() - q1.toRotationMatrix()).norm(), 1e-12);
+}
+
 TEST(PoseTrajectory, ReplaceDropsTheQueue) {
   const double dt = 1e-3;
   const Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
