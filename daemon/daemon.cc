@@ -547,7 +547,7 @@ void Daemon::fill_waypoint_outcomes() noexcept {
     status_.waypoint_id[i] = p.id;
     status_.waypoint_progress[i] = p.progress;
     status_.goal_search[i] = protocol::wire(p.goal);
-    status_.joint_leg[i] = p.giving_way ? 2 : (p.joint_leg ? 1 : 0);
+    status_.joint_leg[i] = protocol::leg_wire(p);
     status_.inside_buffer[i] = p.inside_buffer ? 1 : 0;
     status_.waypoint_ends[i] = p.outcomes;
     status_.ended_id[i] = p.outcome_id;

@@ -64,6 +64,14 @@ constexpr std::int8_t wire(WaypointOutcome o) noexcept {
   return S::WAYPOINT_NONE;
 }
 
+// status_t.joint_leg of an arm.
+constexpr std::int8_t leg_wire(const WaypointProgress& p) noexcept {
+  using S = ikinqp::status_t;
+  if (p.giving_way) return S::LEG_GIVING_WAY;
+  if (!p.joint_leg) return S::LEG_NONE;
+  return p.via_leg ? S::LEG_VIA : S::LEG_JOINT;
+}
+
 constexpr std::int8_t wire(GoalSearch g) noexcept {
   using S = ikinqp::status_t;
   switch (g) {

@@ -49,6 +49,27 @@ TEST(WireValues, EveryCycleOutcomeMapsToItsDocumentedConstant) {
   EXPECT_EQ(wire(static_cast<CycleOutcome>(5)), +S::HELD);       // no value: held
 }
 
+// joint_leg: giving way first (a hold is a leg too), then a via leg, then any leg.
+TEST(WireValues, EveryLegStateMapsToItsDocumentedConstant) {
+  using S = ikinqp::status_t;
+  EXPECT_EQ(+S::LEG_NONE, 0);
+  EXPECT_EQ(+S::LEG_JOINT, 1);
+  EXPECT_EQ(+S::LEG_GIVING_WAY, 2);
+  EXPECT_EQ(+S::LEG_VIA, 3);
+  WaypointProgress p;
+  EXPECT_EQ(leg_wire(p), 0);
+  p.via_leg = true;  // chosen, not yet on it
+  EXPECT_EQ(leg_wire(p), 0);
+  p.joint_leg = true;
+  EXPECT_EQ(leg_wire(p), 3);
+  p.via_leg = false;
+  EXPECT_EQ(leg_wire(p), 1);
+  p.giving_way = true;
+  EXPECT_EQ(leg_wire(p), 2);
+  p.via_leg = true;
+  EXPECT_EQ(leg_wire(p), 2);
+}
+
 TEST(WireValues, WaypointOutcomesAndGoalSearchesMapToTheirDocumentedConstants) {
   using S = ikinqp::status_t;
   const std::pair<WaypointOutcome, int> outcomes[] = {{WaypointOutcome::kNone, 0},
