@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "allocation_counter.h"
 #include "controller_fixture.h"
 #include "ikinqp/controller.h"
 
@@ -100,6 +101,36 @@ TEST(Route, ASegmentThroughTheBallGoesRoundIt) {
       "its line\n",
       through.first_leg_cycle, through.max_path_error, cartesian.end.outcome_distance,
       clear.max_path_error);
+}
+
+// The route's checks, its via leg and the hand-over at the via allocate nothing: the through-
+// the-ball waypoint's whole segment counted (the positive control shows the counter counts).
+TEST(Route, ChecksAndViaLegsAllocateNothing) {
+  IKINQP_SKIP_IF_ALLOCATIONS_UNCOUNTED();
+  const config::Scenario sc = scenario("scenario2_sphere");
+  auto c = controller(sc);
+  const Eigen::Vector3d direction = kBall + 0.6 * (kBall - c->tip_pose(0).translation());
+  const Waypoint w = sphere_waypoint(sc.waypoints.centre, sc.waypoints.radius, direction, 5.0);
+  ASSERT_EQ(c->add_waypoint(0, w), WaypointError::kNone);
+  c->update();  // warm-up
+  {
+    testing::AllocationScope scope;
+    const Eigen::VectorXd positive_control = Eigen::VectorXd::Zero(64);
+    EXPECT_GE(scope.count(), 1) << "the counter does not count";
+  }
+  long allocations = 0;
+  bool via = false;
+  {
+    testing::AllocationScope scope;
+    for (int k = 1; k < 5000; ++k) {
+      c->update();
+      via = via || c->waypoint_progress(0).via_leg;
+    }
+    allocations = scope.count();
+  }
+  EXPECT_TRUE(via);
+  EXPECT_EQ(c->waypoint_progress(0).outcome, WaypointOutcome::kReached);
+  EXPECT_EQ(allocations, 0);
 }
 
 // The arm somewhere on the straight joint path from `from` to `to` (the short way, 20 points)
