@@ -446,7 +446,8 @@ void Controller::track_segment(Arm& arm) noexcept {
     release_leg(arm, index);
   } else if (p.joint_leg || arm.retreating) {  // never both: a retreating arm has no goal
     arm.leg_time = std::fmin(arm.leg_time + dt_, arm.leg_duration);
-    if (arm.via && arm.leg_time >= arm.leg_duration) {  // at the via: on to the goal
+    // At the via: on to the goal (after its segment, the pose holds instead).
+    if (arm.via && p.active && arm.leg_time >= arm.leg_duration) {
       arm.via = false;
       start_leg(arm, arm.q_goal, plan_leg(arm, q_.segment(arm.offset, arm.dof), arm.q_goal));
     }
