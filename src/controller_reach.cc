@@ -41,12 +41,12 @@ bool between_arms(const PairState& p) noexcept {
 
 }  // namespace
 
-// The arm at s of its way from where it is to `goal`, continuous joints the short way.
-void Controller::partway(const Arm& arm, const Eigen::VectorXd& goal, double s,
-                         Eigen::Ref<Eigen::VectorXd> out) const noexcept {
+// The arm at s of its way from `from` to `goal`, continuous joints the short way.
+void Controller::partway(const Arm& arm, const Eigen::Ref<const Eigen::VectorXd>& from,
+                         const Eigen::VectorXd& goal, double s,
+                         Eigen::Ref<Eigen::VectorXd> out) noexcept {
   for (int j = 0; j < arm.dof; ++j) {
-    const double from = q_[arm.offset + j];
-    out[j] = from + s * joint_move(arm.model->joint(j), from, goal[j]);
+    out[j] = from[j] + s * joint_move(arm.model->joint(j), from[j], goal[j]);
   }
 }
 
@@ -61,7 +61,7 @@ bool Controller::configuration_clear(int index, const Eigen::Ref<const Eigen::Ve
     if (static_cast<int>(i) == index) {
       q_other = q;  // q may be this very segment
     } else if (other.progress.goal == GoalSearch::kFound) {
-      partway(other, other.q_goal, s, q_other);
+      partway(other, q_.segment(other.offset, other.dof), other.q_goal, s, q_other);
     } else {
       q_other = q_.segment(other.offset, other.dof);
     }
@@ -100,7 +100,7 @@ void Controller::check_candidate(Arm& arm, int index) noexcept {
   }
   const double s = static_cast<double>(arm.path_sample) / kPathSamples;
   auto q_s = q_path_.segment(arm.offset, arm.dof);
-  partway(arm, candidate, s, q_s);
+  partway(arm, q_.segment(arm.offset, arm.dof), candidate, s, q_s);
   if (!configuration_clear(index, q_s, arm.path_after ? 1.0 : s, settings_.d_buff, true)) {
     // Two legs that cross may pass one after the other: the path again, the others at their goals.
     arm.path_after = !arm.path_after && others_have_goals(index);

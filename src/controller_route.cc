@@ -164,8 +164,7 @@ bool Controller::joint_path_clear(int index, const Eigen::VectorXd& from, const 
                                   double s) noexcept {
   const Arm& arm = arms_[static_cast<std::size_t>(index)];
   auto q = q_path_.segment(arm.offset, arm.dof);
-  for (int j = 0; j < arm.dof; ++j)
-    q[j] = from[j] + s * joint_move(arm.model->joint(j), from[j], to[j]);
+  partway(arm, from, to, s, q);
   return configuration_clear(index, q, 1.0, settings_.d_buff, false);
 }
 

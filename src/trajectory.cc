@@ -163,8 +163,9 @@ void PoseTrajectory::step(double dt, const Eigen::Isometry3d& current, PoseSampl
   double ds = 0.0;
   const double motion = duration - std::fmin(settle_, 0.1 * duration);  // then the goal holds
   time_scaling(profile_, t_ / motion, s, ds);
-  last_.position = p0_ + s * dp_;
-  last_.rotation = r0_ * so3_exp(s * dw_);
+  const Eigen::Isometry3d pose = path_pose(s);
+  last_.position = pose.translation();
+  last_.rotation = pose.linear();
   last_.linear_velocity = (ds / motion) * dp_;
   // The rotation turns about the fixed axis dw_ of the start frame: world rate R0 dw s'.
   last_.angular_velocity = r0_ * dw_ * (ds / motion);

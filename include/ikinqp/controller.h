@@ -330,9 +330,10 @@ class Controller {
   // and the other arms at s of the way from where they are to their goals (s = 1: at their goals).
   bool configuration_clear(int arm, const Eigen::Ref<const Eigen::VectorXd>& q, double s,
                            double clearance, bool arms_only) noexcept;
-  // out = the arm's joints at s of the way from q_ to goal [rad].
-  void partway(const Arm& arm, const Eigen::VectorXd& goal, double s,
-               Eigen::Ref<Eigen::VectorXd> out) const noexcept;
+  // out = the arm's joints at s of the way from `from` to goal [rad].
+  static void partway(const Arm& arm, const Eigen::Ref<const Eigen::VectorXd>& from,
+                      const Eigen::VectorXd& goal, double s,
+                      Eigen::Ref<Eigen::VectorXd> out) noexcept;
   // Takes, rejects or goes on checking the path of arm's goal candidate (one world update).
   void check_candidate(Arm& arm, int index) noexcept;
   void take_goal(Arm& arm, const Eigen::VectorXd& q) noexcept;

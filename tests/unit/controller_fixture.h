@@ -26,6 +26,17 @@ inline std::unique_ptr<Controller> controller(config::Scenario sc) {
   return c;
 }
 
+// A waypoint at position p [m] with orientation r, duration [s] and id.
+inline Waypoint pose_waypoint(const Eigen::Vector3d& p, const Eigen::Matrix3d& r, double duration,
+                              std::int64_t id) {
+  Waypoint w;
+  w.position = p;
+  w.orientation = Eigen::Quaterniond(r);
+  w.duration = duration;
+  w.id = id;
+  return w;
+}
+
 // Uniform directions on the sphere, keeping waypoints above the scenario's min_height.
 class SphereWaypoints {
  public:

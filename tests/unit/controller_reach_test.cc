@@ -15,22 +15,13 @@ namespace ikinqp {
 namespace {
 
 using testing::controller;
+using testing::pose_waypoint;
 using testing::scenario;
 
 Eigen::Isometry3d tip_at(const ArmModel& model, const Eigen::VectorXd& q) {
   ArmData data(model);
   forward_kinematics(model, q, data);
   return tip_pose(model, data);
-}
-
-Waypoint pose_waypoint(const Eigen::Vector3d& p, const Eigen::Matrix3d& r, double duration,
-                       std::int64_t id) {
-  Waypoint w;
-  w.position = p;
-  w.orientation = Eigen::Quaterniond(r);
-  w.duration = duration;
-  w.id = id;
-  return w;
 }
 
 // Runs one waypoint's segment to its end; returns the progress of that last cycle. Every cycle

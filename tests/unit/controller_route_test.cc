@@ -15,6 +15,7 @@ namespace ikinqp {
 namespace {
 
 using testing::controller;
+using testing::pose_waypoint;
 using testing::scenario;
 
 const Eigen::Vector3d kBall(-0.25, 0.2, 0.5);  // config/scenario2_sphere.yaml
@@ -51,15 +52,6 @@ SegmentRun run(Controller& c, const Waypoint& w) {
   return r;
 }
 
-Waypoint waypoint_at(const Eigen::Vector3d& p, const Eigen::Matrix3d& r, double duration) {
-  Waypoint w;
-  w.position = p;
-  w.orientation = Eigen::Quaterniond(r);
-  w.duration = duration;
-  w.id = 1;
-  return w;
-}
-
 // A waypoint of the paper's kind (on the 0.9 m sphere, the tool facing out) whose straight line
 // from the start passes 7 mm from the ball's centre, in 5 s: the route check finds the segment's
 // path and the straight leg blocked, so a leg by a via configuration starts within its cycles
@@ -83,7 +75,7 @@ TEST(Route, ASegmentThroughTheBallGoesRoundIt) {
 
   auto short_move = controller(sc);
   const Waypoint aside =
-      waypoint_at(start.translation() + Eigen::Vector3d(0.0, -0.3, 0.0), start.linear(), 5.0);
+      pose_waypoint(start.translation() + Eigen::Vector3d(0.0, -0.3, 0.0), start.linear(), 5.0, 1);
   ASSERT_GT(segment_distance(start.translation(), aside.position, kBall), 5.0 * kBallRadius);
   const SegmentRun clear = run(*short_move, aside);
   EXPECT_EQ(clear.end.outcome, WaypointOutcome::kReached)
