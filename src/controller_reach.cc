@@ -288,8 +288,8 @@ void Controller::search_goals() noexcept {
         if (event == GoalIkEvent::kWorking) break;
         if (event == GoalIkEvent::kExhausted) {
           if (arm.has_fallback) {
-            take_goal(arm, arm.q_fallback);
             arm.goal_blocked = true;
+            take_goal(arm, arm.q_fallback);
           } else {
             arm.progress.goal = GoalSearch::kNotFound;
           }
@@ -469,7 +469,10 @@ void Controller::track_segment(Arm& arm) noexcept {
   // waypoints, README).
   // A leg that waits for the others holds the arm out of their way from the start.
   // A route check that found the segment's path blocked and a leg clear: that leg at once.
-  const bool other_configuration = arm.goal_ik->seed() != 0 || arm.leg_after || arm.leg_now;
+  // A fallback goal too (a Cartesian segment to a two-arm fallback from the start seed reached
+  // 1.3 % fewer at T = 5 s over seeds 31-127, README).
+  const bool other_configuration =
+      arm.goal_ik->seed() != 0 || arm.goal_blocked || arm.leg_after || arm.leg_now;
   const bool stalled = ep > settings_.stall_position || eo > settings_.stall_orientation;
   if (!other_configuration && !stalled) return;
   const Eigen::VectorXd& to = arm.via ? arm.q_via : arm.q_goal;

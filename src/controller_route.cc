@@ -40,7 +40,7 @@ double uniform(std::uint64_t& state) noexcept {
 // reach by -1.3 % at T = 5 s and +0.6 % at T = 15 s (README), and was not kept.
 void Controller::start_route(Arm& arm) noexcept {
   arm.route = RouteCheck::kNone;
-  if (arms_.size() != 1) return;
+  if (arms_.size() != 1 || arm.goal_blocked) return;  // a fallback's route was not clear
   arm.route = arm.goal_ik->seed() == 0 ? RouteCheck::kSegment : RouteCheck::kLeg;
   arm.route_sample = 1;
   arm.route_candidate = 0;
@@ -97,7 +97,7 @@ void Controller::check_straight_leg(Arm& arm, int index) noexcept {
   if (!joint_path_clear(index, arm.q_route_start, arm.q_goal, s)) {
     arm.route = RouteCheck::kVia;
     arm.route_sample = 0;
-    if (!next_via_candidate(arm)) arm.route = RouteCheck::kNone;
+    if (!next_via_candidate(arm)) route_blocked(arm);
     return;
   }
   if (++arm.route_sample < kRouteSamples) return;
@@ -120,7 +120,7 @@ void Controller::check_via(Arm& arm, int index) noexcept {
   }
   if (!clear) {
     arm.route_sample = 0;
-    if (!next_via_candidate(arm)) arm.route = RouteCheck::kNone;
+    if (!next_via_candidate(arm)) route_blocked(arm);
     return;
   }
   if (++arm.route_sample < 2 * n - 1) return;
@@ -128,6 +128,19 @@ void Controller::check_via(Arm& arm, int index) noexcept {
   arm.via = true;
   arm.progress.via_leg = true;
   arm.route = RouteCheck::kNone;
+}
+
+// No route to this goal is clear: it is the fallback, and the search goes on with its next seed
+// (another arm configuration may have a clear route: scenario 2 at T = 5 s reached 0.7 % more of
+// its waypoints, README). When the seeds run out, search_goals takes the fallback.
+void Controller::route_blocked(Arm& arm) noexcept {
+  arm.route = RouteCheck::kNone;
+  if (arm.goal_ik->exhausted()) return;
+  if (!arm.has_fallback) {
+    arm.q_fallback = arm.q_goal;
+    arm.has_fallback = true;
+  }
+  arm.progress.goal = GoalSearch::kSearching;
 }
 
 // The next candidate whose two legs fit in the segment's time left less kLegSettle (no world

@@ -242,7 +242,8 @@ class Controller {
     bool leg_after = false;    // the goal's leg waits until the others are at their goals
     bool leg_waiting = false;  // on that leg, holding its start
     bool yielding = false;     // no goal: holding q_leg_start while others go to theirs
-    // The goal is the fallback: its straight path is not clear of where the others stand.
+    // The goal is the fallback: its straight path is not clear of where the others stand (a lone
+    // arm: no route to it is clear). Its leg starts at once.
     bool goal_blocked = false;
     // Yielding on a leg back to the posture: out of a blocked leg's way, or making room for an
     // earlier arm without a goal (only while yielding).
@@ -370,6 +371,7 @@ class Controller {
   void check_straight_leg(Arm& arm, int index) noexcept;
   void check_via(Arm& arm, int index) noexcept;
   bool next_via_candidate(Arm& arm) noexcept;
+  void route_blocked(Arm& arm) noexcept;
   bool joint_path_clear(int index, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
                         double s) noexcept;
 

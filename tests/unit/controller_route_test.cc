@@ -171,5 +171,46 @@ TEST(Route, ABlockedLegGoesByAViaConfiguration) {
   EXPECT_GE(reached, via - 1);
 }
 
+// Scenario 2's waypoints (five seeds, T = 5 s, each stream 100 segments): when no route to the
+// first goal found is clear (its straight leg blocked, checked here on its own, and no via
+// fitting), the search goes on and takes another goal configuration, and those segments arrive
+// (before the search went on, all five ended 0.01-0.19 m short on the first goal's leg).
+TEST(Route, ABlockedRouteSearchesOnForAnotherConfiguration) {
+  const config::Scenario sc = scenario("scenario2_sphere");
+  int searched_on = 0;
+  int reached = 0;
+  for (const std::uint64_t seed : {31, 47, 71, 97, 101}) {
+    auto c = controller(sc);
+    auto streams = testing::arm_waypoint_streams(sc.waypoints, seed, 1);
+    for (int i = 0; i < 100; ++i) {
+      const Eigen::VectorXd q_start = c->q();
+      Waypoint w = streams[0].next(5.0);
+      w.id = i;
+      ASSERT_EQ(c->add_waypoint(0, w), WaypointError::kNone);
+      Eigen::VectorXd q_first;
+      bool again = false;
+      const int cycles = static_cast<int>(std::lround(w.duration / c->dt()));
+      for (int k = 0; k < cycles; ++k) {
+        c->update();
+        ASSERT_GE(c->stats().min_distance, c->settings().d_buff - 1e-3) << "cycle " << k;
+        const GoalSearch goal = c->waypoint_progress(0).goal;
+        if (goal == GoalSearch::kFound && q_first.size() == 0) q_first = c->goal_configuration(0);
+        again = again || (q_first.size() > 0 && goal == GoalSearch::kSearching);
+      }
+      if (!again) continue;
+      ++searched_on;
+      EXPECT_TRUE(straight_leg_blocked(*c, q_start, q_first))
+          << "seed " << seed << " segment " << i;
+      EXPECT_EQ(c->waypoint_progress(0).goal, GoalSearch::kFound);
+      EXPECT_GT((c->goal_configuration(0) - q_first).norm(), 0.1);
+      if (c->waypoint_progress(0).outcome == WaypointOutcome::kReached) ++reached;
+    }
+  }
+  std::printf("%d of 500 segments searched on past a goal without a clear route, %d reached\n",
+              searched_on, reached);
+  EXPECT_GE(searched_on, 3);
+  EXPECT_GE(reached, searched_on - 1);
+}
+
 }  // namespace
 }  // namespace ikinqp

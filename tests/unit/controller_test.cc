@@ -435,35 +435,36 @@ TEST_P(ClosedLoop, LimitsAndClearanceHoldAndWaypointsAreReached) {
 // cost scenario 2 two and three waypoints (seed 23 T = 15 s, seed 11 T = 5 s), README). The
 // posture's pause in a segment's settle was found on prints of the misses over seeds 31-127 and
 // kept for their totals; on seed 11 it cost scenario 2 at T = 5 s 4 waypoints (0.965 -> 0.919),
-// hence that lower floor. Giving way between arms (an arm with no goal holds while another goes
-// to its goal and while it is near one at its goal, and searches again; a leg whose path crosses
-// another's waits for it) was found on prints of the two-arm misses over seeds 31-127 and kept
-// for their totals (README, "Giving way between arms"). Going back to the posture instead (for an
-// arm whose goal's path is blocked, and for an earlier arm without a goal) was found on prints
-// of the misses over seeds 31-127 and checked on seeds 131-173 (README). Arms at their goals
-// staying there (a leg outweighs an arm without a goal; an arm that held near one at its goal
-// holds on) was found on scratch traces of seeds 59, 127 and 137 and kept for the totals of
-// seeds 31-173 with follow_jerk 95 (README, "Arms at their goals stay there"). A single two-arm
+// hence a lower floor until the route (0.988 now). Giving way between arms (an arm with no goal
+// holds while another goes to its goal and while it is near one at its goal, and searches again; a
+// leg whose path crosses another's waits for it) was found on prints of the two-arm misses over
+// seeds 31-127 and kept for their totals (README, "Giving way between arms"). Going back to the
+// posture instead (for an arm whose goal's path is blocked, and for an earlier arm without a goal)
+// was found on prints of the misses over seeds 31-127 and checked on seeds 131-173 (README). Arms
+// at their goals staying there (a leg outweighs an arm without a goal; an arm that held near one at
+// its goal holds on) was found on scratch traces of seeds 59, 127 and 137 and kept for the totals
+// of seeds 31-173 with follow_jerk 95 (README, "Arms at their goals stay there"). A single two-arm
 // seed moves by 2-4 % with any change, so the cases not tuned on count four seeds together: 23,
 // and 179, 181, 191 of the ten seeds 179-229 whose totals chose follow_jerk 95 over 320 (picked
 // before any of them ran alone). They give 0.963 and 0.951 at `0cde102`, floors the issue's
 // 0.95; seed 11 alone gives 0.972 and 0.951. A lone arm's route (the segment's path checked
 // against the environment, a leg at once when it is blocked, through a via when the straight
-// leg is too) was set on seeds 31-127 and checked on 131-229; one arm now counts the same four
-// seeds together: 1.0, 1.0, 0.991 and 0.980 (336 / 7, below the 0.98 by a fraction of a
-// waypoint, hence 0.97); seed 11 alone 1.0, 1.0, 0.988 and 0.977.
+// leg is too) was set on seeds 31-127 and checked on 131-229; one arm counts the same four seeds
+// together. With the search going on past a goal whose route is blocked (found on prints of the
+// misses over seeds 31-127, checked on 131-229, README) they give 1.0, 1.0, 0.991 and 0.991,
+// floors the 0.98; seed 11 alone 1.0, 1.0, 0.977 and 0.988.
 INSTANTIATE_TEST_SUITE_P(
     PaperScenarios, ClosedLoop,
     ::testing::Values(LoopCase{"scenario1_floor", 15.0, {11}, 0.98, 100},
                       LoopCase{"scenario1_floor", 5.0, {11}, 0.98, 100},
                       LoopCase{"scenario2_sphere", 15.0, {11}, 0.97, 100},
-                      LoopCase{"scenario2_sphere", 5.0, {11}, 0.95, 100},
+                      LoopCase{"scenario2_sphere", 5.0, {11}, 0.97, 100},
                       LoopCase{"scenario3_two_arms", 15.0, {11}, 0.95, 100},
                       LoopCase{"scenario3_two_arms", 5.0, {11}, 0.92, 100},
                       LoopCase{"scenario1_floor", 15.0, {23, 179, 181, 191}, 0.98, 100},
                       LoopCase{"scenario1_floor", 5.0, {23, 179, 181, 191}, 0.98, 100},
                       LoopCase{"scenario2_sphere", 15.0, {23, 179, 181, 191}, 0.98, 100},
-                      LoopCase{"scenario2_sphere", 5.0, {23, 179, 181, 191}, 0.97, 100},
+                      LoopCase{"scenario2_sphere", 5.0, {23, 179, 181, 191}, 0.98, 100},
                       LoopCase{"scenario3_two_arms", 15.0, {23, 179, 181, 191}, 0.95, 100},
                       LoopCase{"scenario3_two_arms", 5.0, {23, 179, 181, 191}, 0.95, 100}),
     [](const ::testing::TestParamInfo<LoopCase>& param) {
