@@ -132,7 +132,8 @@ void Controller::check_via(Arm& arm, int index) noexcept {
 
 // No route to this goal is clear: it is the fallback, and the search goes on with its next seed
 // (another arm configuration may have a clear route: scenario 2 at T = 5 s reached 0.7 % more of
-// its waypoints, README). When the seeds run out, search_goals takes the fallback.
+// its waypoints, README). When the seeds run out, search_goals takes the fallback; when this was
+// the last seed, this goal stays, and the leg rules of track_segment apply to it.
 void Controller::route_blocked(Arm& arm) noexcept {
   arm.route = RouteCheck::kNone;
   if (arm.goal_ik->exhausted()) return;
