@@ -5,7 +5,8 @@
 // IK at kRouteSamples - 1 poses and checked against the environment; when a pose is not clear, the
 // straight leg to the goal is checked, then legs through a via configuration (the posture, then
 // pseudo-random ones about the leg's midpoint), and the first clear one whose two parts fit in the
-// segment's time is taken at once. One world check a cycle, within the goal search's budget.
+// segment's time is taken at once; when none is, the goal search goes on for another arm
+// configuration (route_blocked). One world check a cycle, within the goal search's budget.
 #include <cmath>
 
 #include "ikinqp/controller.h"
