@@ -33,6 +33,8 @@ struct SegmentRun {
   WaypointProgress end;  // the progress of the segment's last cycle
   int first_leg_cycle = -1;
   double max_path_error = 0.0;  // the tip from the segment's straight line [m]
+  Eigen::VectorXd first_goal;   // the first goal configuration found (empty: none) [rad]
+  bool searched_again = false;  // the search ran again after that goal
 };
 
 // One waypoint's segment; every cycle keeps d_buff - 1 mm.
@@ -47,6 +49,11 @@ SegmentRun run(Controller& c, const Waypoint& w) {
     if (r.first_leg_cycle < 0 && c.waypoint_progress(0).joint_leg) r.first_leg_cycle = k;
     r.max_path_error = std::fmax(r.max_path_error,
                                  segment_distance(start, w.position, c.tip_pose(0).translation()));
+    const GoalSearch goal = c.waypoint_progress(0).goal;
+    if (goal == GoalSearch::kFound && r.first_goal.size() == 0)
+      r.first_goal = c.goal_configuration(0);
+    r.searched_again =
+        r.searched_again || (r.first_goal.size() > 0 && goal == GoalSearch::kSearching);
   }
   r.end = c.waypoint_progress(0);
   return r;
@@ -186,24 +193,14 @@ TEST(Route, ABlockedRouteSearchesOnForAnotherConfiguration) {
       const Eigen::VectorXd q_start = c->q();
       Waypoint w = streams[0].next(5.0);
       w.id = i;
-      ASSERT_EQ(c->add_waypoint(0, w), WaypointError::kNone);
-      Eigen::VectorXd q_first;
-      bool again = false;
-      const int cycles = static_cast<int>(std::lround(w.duration / c->dt()));
-      for (int k = 0; k < cycles; ++k) {
-        c->update();
-        ASSERT_GE(c->stats().min_distance, c->settings().d_buff - 1e-3) << "cycle " << k;
-        const GoalSearch goal = c->waypoint_progress(0).goal;
-        if (goal == GoalSearch::kFound && q_first.size() == 0) q_first = c->goal_configuration(0);
-        again = again || (q_first.size() > 0 && goal == GoalSearch::kSearching);
-      }
-      if (!again) continue;
+      const SegmentRun r = run(*c, w);
+      if (!r.searched_again) continue;
       ++searched_on;
-      EXPECT_TRUE(straight_leg_blocked(*c, q_start, q_first))
+      EXPECT_TRUE(straight_leg_blocked(*c, q_start, r.first_goal))
           << "seed " << seed << " segment " << i;
-      EXPECT_EQ(c->waypoint_progress(0).goal, GoalSearch::kFound);
-      EXPECT_GT((c->goal_configuration(0) - q_first).norm(), 0.1);
-      if (c->waypoint_progress(0).outcome == WaypointOutcome::kReached) ++reached;
+      EXPECT_EQ(r.end.goal, GoalSearch::kFound);
+      EXPECT_GT((c->goal_configuration(0) - r.first_goal).norm(), 0.1);
+      if (r.end.outcome == WaypointOutcome::kReached) ++reached;
     }
   }
   std::printf("%d of 500 segments searched on past a goal without a clear route, %d reached\n",
